@@ -36,25 +36,34 @@
 //! Every error names the stage that failed ([`ProfileError::stage`]), so a caller can report
 //! "curvenet X cannot bind: cut: …".
 //!
-//! Not here: the `preceding` rest pose (the solver's [`crate::solve::RestPose`] is always `None`:
-//! the rest surface is the projection pose).
+//! **Layering** ([`ProfileDeformer::deform_layered`]). With the `projection` rest pose the curvenet
+//! alone articulates what it reaches from the drawn pose; components it does not reach keep the
+//! incoming positions (what skinning and earlier curvenets made of them). With `preceding` the
+//! rest surface of each frame is the incoming mesh: the cut mesh and samples are warped onto it
+//! ([`warp`]), rest frames are rebuilt there, and the factor of K is reused.
 
 use crate::analysis::{self, AnalysisError, Topology};
 use crate::cut::{self, BindOptions, CutError, SampleBinding};
 use crate::frames::{self, smallest_rotation, FrameError, Frames, Side};
 use crate::sampling::{self, Sampling, SamplingError};
-use crate::solve::{FrameStats, FrameWorkspace, ProfileSolver, SolveError, SolveOptions};
+use crate::solve::{
+    CornerSource, FrameStats, FrameWorkspace, ProfileSolver, RestPose, SolveError, SolveOptions,
+};
 use curvenet_geom::mesh::PolyMesh;
 use curvenet_geom::surface::{Surface, SurfaceError};
-use curvenet_model::Curvenet;
-use glam::{DVec3, Vec3};
+use curvenet_model::{Curvenet, RestPose as RestMode};
+use glam::{DMat3, DVec3, Vec3};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
+use warp::Anchor;
 
 #[cfg(test)]
 pub(crate) mod fixtures;
 #[cfg(test)]
+mod layer_tests;
+#[cfg(test)]
 mod tests;
+pub mod warp;
 
 /// Why a curvenet could not be bound to a mesh or a frame could not be deformed; the variant is
 /// the stage that failed.
@@ -134,19 +143,35 @@ pub struct FrameReport {
     pub total: Duration,
 }
 
+/// What the per-sample constraints are measured against: the samples on the rest surface.
+#[derive(Clone, Debug)]
+struct RestState {
+    /// q̆, in global sample order.
+    positions: Vec<DVec3>,
+    /// Unit surface normal at each sample.
+    normals: Vec<DVec3>,
+    /// Unit tangent at each sample ([`sample_tangents`]).
+    tangents: Vec<DVec3>,
+    frames: Frames,
+    /// p̆ − q̆ per sample.
+    offsets: Vec<DVec3>,
+}
+
 /// A curvenet bound to a mesh in the projection pose, ready to deform it frame after frame.
 #[derive(Debug)]
 pub struct ProfileDeformer {
     curvenet: Curvenet,
     topology: Topology,
     sampling: Sampling,
-    rest_positions: Vec<DVec3>,
-    /// Unit rest surface normal at each sample.
-    rest_normals: Vec<DVec3>,
-    /// Unit rest tangent at each sample ([`sample_tangents`]).
-    rest_tangents: Vec<DVec3>,
-    rest_frames: Frames,
+    rest: RestState,
     samples: Vec<SampleBinding>,
+    /// Where each sample's surface point p̆ sits, for the `preceding` warp.
+    sample_anchors: Vec<Anchor>,
+    /// The bind-time geometric normal of each sample anchor's triangle.
+    sample_anchor_normals: Vec<DVec3>,
+    /// Where each cut corner sits, in [`crate::solve::CutMesh::corners`] order.
+    corner_anchors: Vec<Anchor>,
+    corner_rest: Vec<DVec3>,
     solver: ProfileSolver,
     workspace: Mutex<FrameWorkspace>,
     num_vertices: usize,
@@ -231,6 +256,19 @@ impl ProfileDeformer {
                 samples: sampling.len(),
             });
         }
+        let (sample_anchors, sample_anchor_normals) =
+            sample_anchors(&binding.samples, &surface).map_err(ProfileError::Surface)?;
+        let corner_anchors = binding
+            .cut
+            .corners
+            .iter()
+            .map(|c| match (c.source, c.on_vertex) {
+                (CornerSource::Vertex(v), _) | (_, Some(v)) => Ok(Anchor::vertex(v)),
+                _ => Anchor::closest(&surface, c.rest),
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(ProfileError::Surface)?;
+        let corner_rest = binding.cut.corners.iter().map(|c| c.rest).collect();
         let t2 = Instant::now();
         let solver =
             ProfileSolver::new(&binding.cut, &options.solve).map_err(ProfileError::Solve)?;
@@ -246,15 +284,23 @@ impl ProfileDeformer {
             unknowns: solver.num_unknowns(),
             held_vertices: solver.held_vertices().len(),
         };
+        let offsets = binding.samples.iter().map(|b| b.offset).collect();
         Ok(ProfileDeformer {
             curvenet: curvenet.clone(),
             topology,
             sampling,
-            rest_positions,
-            rest_normals,
-            rest_tangents,
-            rest_frames,
+            rest: RestState {
+                positions: rest_positions,
+                normals: rest_normals,
+                tangents: rest_tangents,
+                frames: rest_frames,
+                offsets,
+            },
             samples: binding.samples,
+            sample_anchors,
+            sample_anchor_normals,
+            corner_anchors,
+            corner_rest,
             solver,
             workspace: Mutex::new(workspace),
             num_vertices: mesh.points.len(),
@@ -277,7 +323,7 @@ impl ProfileDeformer {
 
     /// The rest (projection-pose) sample positions q̆, in global sample order.
     pub fn rest_samples(&self) -> &[DVec3] {
-        &self.rest_positions
+        &self.rest.positions
     }
 
     /// Each sample's binding to the rest surface (p̆, its offset p̆ − q̆, islands).
@@ -286,7 +332,7 @@ impl ProfileDeformer {
     }
 
     pub fn rest_frames(&self) -> &Frames {
-        &self.rest_frames
+        &self.rest.frames
     }
 
     pub fn solver(&self) -> &ProfileSolver {
@@ -322,25 +368,33 @@ impl ProfileDeformer {
             .map_err(ProfileError::Sampling)
     }
 
-    /// The solver's constraint values for a pose: f_c (one F per constraint) and the
-    /// offset-preserving targets x_c = q + F · (p̆ − q̆).
+    /// The solver's constraint values for a pose, against the projection pose: f_c (one F per
+    /// constraint) and the offset-preserving targets x_c = q + F · (p̆ − q̆).
     pub fn constraints(
         &self,
         posed_samples: &[DVec3],
-    ) -> Result<(Vec<glam::DMat3>, Vec<DVec3>), ProfileError> {
-        if posed_samples.len() != self.rest_positions.len() {
+    ) -> Result<(Vec<DMat3>, Vec<DVec3>), ProfileError> {
+        self.constraints_against(&self.rest, posed_samples)
+    }
+
+    fn constraints_against(
+        &self,
+        rest: &RestState,
+        posed_samples: &[DVec3],
+    ) -> Result<(Vec<DMat3>, Vec<DVec3>), ProfileError> {
+        if posed_samples.len() != rest.positions.len() {
             return Err(ProfileError::InputLength {
                 what: "posed samples",
                 len: posed_samples.len(),
-                expected: self.rest_positions.len(),
+                expected: rest.positions.len(),
             });
         }
         let tangents_posed = sample_tangents(&self.sampling, posed_samples);
         let normal_at = |p: DVec3| -> Option<DVec3> {
             let k = posed_samples.iter().position(|q| *q == p)?;
-            let n = self.rest_normals.get(k).copied()?;
+            let n = rest.normals.get(k).copied()?;
             let (tr, tp) = (
-                self.rest_tangents.get(k).copied()?,
+                rest.tangents.get(k).copied()?,
                 tangents_posed.get(k).copied()?,
             );
             if tr == DVec3::ZERO || tp == DVec3::ZERO {
@@ -353,38 +407,87 @@ impl ProfileDeformer {
             &self.sampling,
             posed_samples,
             normal_at,
-            &self.rest_frames,
+            &rest.frames,
         )
         .map_err(ProfileError::Frames)?;
-        let gradients =
-            frames::gradients(&self.rest_frames, &posed).map_err(ProfileError::Frames)?;
-        if gradients.len() != self.samples.len() {
+        let gradients = frames::gradients(&rest.frames, &posed).map_err(ProfileError::Frames)?;
+        if gradients.len() != rest.offsets.len() {
             return Err(ProfileError::InputLength {
                 what: "sample gradients",
                 len: gradients.len(),
-                expected: self.samples.len(),
+                expected: rest.offsets.len(),
             });
         }
         let f_c = gradients.constraints();
         let mut x_c = Vec::with_capacity(f_c.len());
-        for (k, (q, b)) in posed_samples.iter().zip(&self.samples).enumerate() {
+        for (k, (q, offset)) in posed_samples.iter().zip(&rest.offsets).enumerate() {
             for side in [Side::Left, Side::Right] {
-                let f = gradients.get(k, side).unwrap_or(glam::DMat3::IDENTITY);
-                x_c.push(*q + f * b.offset);
+                let f = gradients.get(k, side).unwrap_or(DMat3::IDENTITY);
+                x_c.push(*q + f * *offset);
             }
         }
         Ok((f_c, x_c))
     }
 
+    /// The rest state of a frame whose incoming mesh has vertex positions `incoming`: the bound
+    /// samples carried onto that surface and their frames rebuilt there.
+    fn warped_rest(&self, incoming: &[Vec3]) -> Result<RestState, ProfileError> {
+        let n = self.sample_anchors.len();
+        let (mut positions, mut normals, mut offsets) = (
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        );
+        for (k, anchor) in self.sample_anchors.iter().enumerate() {
+            let surface = anchor.at(incoming).ok_or(ProfileError::InputLength {
+                what: "incoming points",
+                len: incoming.len(),
+                expected: self.num_vertices,
+            })?;
+            let turn = warp::turn(
+                self.sample_anchor_normals
+                    .get(k)
+                    .copied()
+                    .unwrap_or(DVec3::ZERO),
+                anchor.normal(incoming).unwrap_or(DVec3::ZERO),
+            );
+            let offset = turn * self.rest.offsets.get(k).copied().unwrap_or(DVec3::ZERO);
+            positions.push(surface - offset);
+            normals.push(turn * self.rest.normals.get(k).copied().unwrap_or(DVec3::ZERO));
+            offsets.push(offset);
+        }
+        let tangents = sample_tangents(&self.sampling, &positions);
+        let normal_at = |p: DVec3| -> Option<DVec3> {
+            let k = positions.iter().position(|q| *q == p)?;
+            normals.get(k).copied().filter(|n| *n != DVec3::ZERO)
+        };
+        let frames = frames::frames_near(
+            &self.topology,
+            &self.sampling,
+            &positions,
+            normal_at,
+            &self.rest.frames,
+        )
+        .map_err(ProfileError::Frames)?;
+        Ok(RestState {
+            positions,
+            normals,
+            tangents,
+            frames,
+            offsets,
+        })
+    }
+
     /// Deforms the mesh for the posed control points `posed_pool` (same count and order as the
-    /// curvenet's `points`), writing one position per mesh vertex into `out`.
+    /// curvenet's `points`), from the projection pose, writing one position per mesh vertex into
+    /// `out`.
     pub fn deform(
         &self,
         posed_pool: &[Vec3],
         out: &mut [Vec3],
     ) -> Result<FrameReport, ProfileError> {
         let mut ws = self.workspace.lock().map_err(|_| ProfileError::Poisoned)?;
-        self.deform_with(posed_pool, out, &mut ws)
+        self.run(posed_pool, None, out, &mut ws)
     }
 
     /// As [`ProfileDeformer::deform`], with a caller-owned workspace
@@ -396,19 +499,72 @@ impl ProfileDeformer {
         out: &mut [Vec3],
         ws: &mut FrameWorkspace,
     ) -> Result<FrameReport, ProfileError> {
+        self.run(posed_pool, None, out, ws)
+    }
+
+    /// Deforms a mesh that earlier deformers already moved to `incoming` (one position per
+    /// vertex, in the bind space), with rest pose `mode` (see the module docs), writing into
+    /// `out`. `incoming` equal to the bind mesh makes both modes [`ProfileDeformer::deform`].
+    pub fn deform_layered(
+        &self,
+        posed_pool: &[Vec3],
+        incoming: &[Vec3],
+        mode: RestMode,
+        out: &mut [Vec3],
+    ) -> Result<FrameReport, ProfileError> {
+        let mut ws = self.workspace.lock().map_err(|_| ProfileError::Poisoned)?;
+        self.run(posed_pool, Some((incoming, mode)), out, &mut ws)
+    }
+
+    fn run(
+        &self,
+        posed_pool: &[Vec3],
+        layer: Option<(&[Vec3], RestMode)>,
+        out: &mut [Vec3],
+        ws: &mut FrameWorkspace,
+    ) -> Result<FrameReport, ProfileError> {
         let t0 = Instant::now();
-        if out.len() != self.num_vertices {
-            return Err(ProfileError::InputLength {
-                what: "output positions",
-                len: out.len(),
-                expected: self.num_vertices,
-            });
+        for (what, len) in [
+            ("output positions", Some(out.len())),
+            ("incoming points", layer.map(|(p, _)| p.len())),
+        ] {
+            if let Some(len) = len.filter(|&l| l != self.num_vertices) {
+                return Err(ProfileError::InputLength {
+                    what,
+                    len,
+                    expected: self.num_vertices,
+                });
+            }
         }
         let posed = self.posed_samples(posed_pool)?;
-        let (f_c, x_c) = self.constraints(&posed)?;
+        let warped = match layer {
+            Some((incoming, RestMode::Preceding)) => Some(self.warped_rest(incoming)?),
+            _ => None,
+        };
+        let (f_c, x_c) = self.constraints_against(warped.as_ref().unwrap_or(&self.rest), &posed)?;
         let t1 = Instant::now();
+        let vertices: Vec<DVec3>;
+        let corners: Vec<DVec3>;
+        let rest = match layer {
+            None => None,
+            Some((incoming, mode)) => {
+                vertices = incoming.iter().map(|p| p.as_dvec3()).collect();
+                corners = match mode {
+                    RestMode::Projection => self.corner_rest.clone(),
+                    RestMode::Preceding => self
+                        .corner_anchors
+                        .iter()
+                        .map(|a| a.at(incoming).unwrap_or(DVec3::NAN))
+                        .collect(),
+                };
+                Some(RestPose {
+                    corners: &corners,
+                    vertices: &vertices,
+                })
+            }
+        };
         self.solver
-            .deform(&f_c, &x_c, None, ws)
+            .deform(&f_c, &x_c, rest, ws)
             .map_err(ProfileError::Solve)?;
         let positions = ws.positions();
         if positions.len() != out.len() {
@@ -427,4 +583,31 @@ impl ProfileDeformer {
             total: t0.elapsed(),
         })
     }
+}
+
+/// Each sample's surface point as an anchor, with its triangle's bind-time normal.
+fn sample_anchors(
+    samples: &[SampleBinding],
+    surface: &Surface,
+) -> Result<(Vec<Anchor>, Vec<DVec3>), SurfaceError> {
+    let mut anchors = Vec::with_capacity(samples.len());
+    let mut normals = Vec::with_capacity(samples.len());
+    for b in samples {
+        let vertices =
+            surface
+                .triangles()
+                .get(b.triangle)
+                .copied()
+                .ok_or(SurfaceError::FaceOutOfRange {
+                    face: b.triangle,
+                    faces: surface.triangles().len(),
+                })?;
+        let anchor = Anchor {
+            vertices,
+            weights: b.barycentric,
+        };
+        normals.push(anchor.normal(surface.points()).unwrap_or(DVec3::ZERO));
+        anchors.push(anchor);
+    }
+    Ok((anchors, normals))
 }

@@ -1,0 +1,164 @@
+//! The deformer layered on a mesh that earlier deformers moved (`deform_layered`).
+
+use super::fixtures::*;
+use super::*;
+
+fn bind(mesh: &PolyMesh, cn: &Curvenet) -> ProfileDeformer {
+    ProfileDeformer::bind(mesh, cn, &DeformerOptions::default())
+        .unwrap_or_else(|e| panic!("bind failed: {e}"))
+}
+
+fn layered(d: &ProfileDeformer, posed: &[Vec3], incoming: &[Vec3], mode: RestMode) -> Vec<Vec3> {
+    let mut out = vec![Vec3::ZERO; d.num_vertices()];
+    d.deform_layered(posed, incoming, mode, &mut out)
+        .unwrap_or_else(|e| panic!("deform failed: {e}"));
+    out
+}
+
+fn moved(points: &[Vec3], f: impl Fn(DVec3) -> DVec3) -> Vec<Vec3> {
+    points.iter().map(|p| f(p.as_dvec3()).as_vec3()).collect()
+}
+
+/// On the bind mesh itself, both rest poses are the plain deformer.
+#[test]
+fn layered_on_the_bind_mesh_is_the_plain_deformer() {
+    let mesh = grid(20, Tess::Quads);
+    let cn = cross(0.3);
+    let d = bind(&mesh, &cn);
+    let posed = pose(&cn, wrap(1.0));
+    let mut plain = vec![Vec3::ZERO; mesh.points.len()];
+    d.deform(&posed, &mut plain).unwrap();
+    for mode in [RestMode::Projection, RestMode::Preceding] {
+        let out = layered(&d, &posed, &mesh.points, mode);
+        let err = max_distance(&out, &plain) / diagonal(&mesh);
+        eprintln!("{mode:?} on the bind mesh: {err:.3e} D from deform");
+        assert!(err < 1e-6, "{mode:?}: {err:e} D");
+    }
+}
+
+/// Layered on a rigidly moved copy of the mesh with the curvenet moved alike, `preceding` is the
+/// identity there, and a pose on top moves the mesh as the same pose does at rest, moved.
+#[test]
+fn preceding_is_equivariant_under_a_rigid_incoming_motion() {
+    for tess in [Tess::Quads, Tess::Triangles] {
+        let mesh = grid(20, tess);
+        let cn = cross(0.3);
+        let d = bind(&mesh, &cn);
+        let motion = rigid();
+        let incoming = moved(&mesh.points, &motion);
+        let out = layered(&d, &pose(&cn, &motion), &incoming, RestMode::Preceding);
+        let identity = max_distance(&out, &incoming) / diagonal(&mesh);
+        let posed_rest = pose(&cn, wrap(1.0));
+        let mut at_rest = vec![Vec3::ZERO; mesh.points.len()];
+        d.deform(&posed_rest, &mut at_rest).unwrap();
+        let posed_moved: Vec<Vec3> = moved(&posed_rest, &motion);
+        let out = layered(&d, &posed_moved, &incoming, RestMode::Preceding);
+        let equivariant = max_distance(&out, &moved(&at_rest, &motion)) / diagonal(&mesh);
+        eprintln!("{tess:?}: identity {identity:.3e} D, equivariance {equivariant:.3e} D");
+        assert!(identity < 1e-6, "{tess:?}: {identity:e} D");
+        assert!(equivariant < 1e-4, "{tess:?}: {equivariant:e} D");
+    }
+}
+
+/// A bent incoming surface with the curvenet bent alike: `preceding` keeps the bend — it moves
+/// the mesh no more than the posed samples stand off the warped rest samples (a Bézier through
+/// bent control points is not quite the bent curve) — while `projection` ignores the incoming
+/// surface wherever the curvenet reaches and deforms from the drawn pose.
+#[test]
+fn preceding_keeps_what_came_before_and_projection_replaces_it() {
+    let mesh = grid(20, Tess::Quads);
+    let dd = diagonal(&mesh);
+    let cn = cross(0.3);
+    let d = bind(&mesh, &cn);
+    for radius in [1.0, 4.0] {
+        let bend = wrap(radius);
+        let incoming = moved(&mesh.points, &bend);
+        let posed = pose(&cn, &bend);
+        let out = layered(&d, &posed, &incoming, RestMode::Preceding);
+        let kept = max_distance(&out, &incoming) / dd;
+        let warped = d.warped_rest(&incoming).unwrap();
+        let mismatch = d
+            .posed_samples(&posed)
+            .unwrap()
+            .iter()
+            .zip(&warped.positions)
+            .map(|(a, b)| (*a - *b).length())
+            .fold(0.0, f64::max)
+            / dd;
+        let projected = max_distance(
+            &layered(&d, &posed, &incoming, RestMode::Projection),
+            &incoming,
+        ) / dd;
+        eprintln!(
+            "bent by radius {radius}: preceding keeps it within {kept:.3e} D (posed samples \
+             {mismatch:.3e} D off the warped ones); projection {projected:.3e} D from it"
+        );
+        assert!(
+            kept <= 1.1 * mismatch + 1e-6,
+            "{kept:e} D vs {mismatch:e} D"
+        );
+        assert!(projected > 5.0 * kept, "{projected:e} vs {kept:e} D");
+    }
+    let bend = wrap(1.0);
+    let incoming = moved(&mesh.points, &bend);
+    // Projection with the curvenet left as drawn is the identity from the drawn pose.
+    let replaced = max_distance(
+        &layered(&d, &cn.points, &incoming, RestMode::Projection),
+        &mesh.points,
+    ) / dd;
+    // Preceding with the curvenet left flat pulls the bent surface back along the curves.
+    let pulled = max_distance(
+        &layered(&d, &cn.points, &incoming, RestMode::Preceding),
+        &incoming,
+    ) / dd;
+    eprintln!("projection at the drawn pose {replaced:.3e} D from rest; preceding under a flat curvenet moves {pulled:.3e} D");
+    assert!(replaced < 1e-6, "{replaced:e} D");
+    assert!(pulled > 1e-2, "{pulled:e} D");
+}
+
+/// Components no curve reaches take the incoming positions in both modes.
+#[test]
+fn unreached_components_take_the_incoming_positions() {
+    let grid_mesh = grid(10, Tess::Triangles);
+    let mut points = grid_mesh.points.clone();
+    let base = points.len() as i32;
+    points.extend([
+        Vec3::new(2.0, 0.0, 0.0),
+        Vec3::new(2.5, 0.0, 0.0),
+        Vec3::new(2.5, 0.5, 0.0),
+    ]);
+    let counts: Vec<i32> = grid_mesh
+        .face_counts
+        .iter()
+        .map(|&c| c as i32)
+        .chain([3])
+        .collect();
+    let indices: Vec<i32> = grid_mesh
+        .face_indices
+        .iter()
+        .map(|&i| i as i32)
+        .chain(base..base + 3)
+        .collect();
+    let mesh = PolyMesh::new(points, &counts, &indices).unwrap();
+    let cn = cross(0.3);
+    let d = bind(&mesh, &cn);
+    let incoming = moved(&mesh.points, rigid());
+    let n = grid_mesh.points.len();
+    for mode in [RestMode::Projection, RestMode::Preceding] {
+        let out = layered(&d, &cn.points, &incoming, mode);
+        assert_eq!(&out[n..], &incoming[n..], "{mode:?}");
+    }
+}
+
+#[test]
+fn incoming_points_must_match_the_mesh() {
+    let mesh = grid(6, Tess::Quads);
+    let cn = cross(0.3);
+    let d = bind(&mesh, &cn);
+    let mut out = vec![Vec3::ZERO; mesh.points.len()];
+    let err = d
+        .deform_layered(&cn.points, &mesh.points[1..], RestMode::Preceding, &mut out)
+        .unwrap_err();
+    assert_eq!(err.stage(), "input");
+    assert!(err.to_string().contains("incoming points"), "{err}");
+}
