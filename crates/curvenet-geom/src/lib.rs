@@ -9,12 +9,14 @@
 
 pub mod bounds;
 pub mod curve;
+pub mod exact;
 pub mod mesh;
 pub mod surface;
 pub mod xform;
 
 pub use bounds::Aabb;
 pub use curve::CubicBezier;
+pub use exact::{ExactPoint, ExactSurface};
 pub use glam;
 pub use mesh::{MeshError, PolyMesh};
 pub use surface::{Surface, SurfaceError, SurfacePoint};

@@ -17,13 +17,19 @@
 //! point is always on a triangle with area), and a polygon without area takes its normal from
 //! its neighbours. parry3d works in glam 0.33 (through glamx) while this project uses glam 0.30;
 //! values cross that boundary as plain `f32` triples.
+//!
+//! [`Surface::with_exact`] puts an [`ExactSurface`] behind the triangles (a subdivision limit
+//! surface, say): closest points are then polished onto it and take its normal, while `face`,
+//! `triangle` and `barycentric` still locate the tessellation's point next to it.
 
 use crate::bounds::Aabb;
+use crate::exact::ExactSurface;
 use crate::mesh::{MeshError, PolyMesh};
 use glam::Vec3;
 use parry3d::math::Vector as PVec;
 use parry3d::query::PointQueryWithLocation;
 use parry3d::shape::TriMesh;
+use std::sync::Arc;
 
 /// Why a surface could not be built or queried.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -57,7 +63,8 @@ pub struct SurfacePoint {
     /// The triangle (index into [`Surface::triangles`]).
     pub triangle: usize,
     /// Weights of the triangle's three corners: `Σ barycentric[i] * points[triangle[i]]` is
-    /// `position`.
+    /// `position` (on a surface with an exact surface behind it, the tessellation's point next
+    /// to `position`).
     pub barycentric: [f32; 3],
     /// Distance from the query point to `position`.
     pub distance: f32,
@@ -86,6 +93,8 @@ pub struct Surface {
     bvh_triangles: Vec<u32>,
     bounds: Aabb,
     mean_edge_length: f32,
+    /// The smooth surface the triangles approximate, if any ([`Surface::with_exact`]).
+    exact: Option<Arc<dyn ExactSurface>>,
 }
 
 fn to_parry(p: Vec3) -> PVec {
@@ -317,11 +326,45 @@ impl Surface {
             bvh_triangles,
             bounds,
             mean_edge_length,
+            exact: None,
         })
     }
 
-    /// The closest point of the surface to `p`.
+    /// Prepares `tessellation`, a fine polygonal approximation of `exact`, for queries whose
+    /// answers lie on `exact`: closest points are polished onto it and take its normal, and
+    /// length scales are the control mesh's (see [`crate::exact`]).
+    pub fn with_exact(
+        tessellation: &PolyMesh,
+        exact: Arc<dyn ExactSurface>,
+    ) -> Result<Surface, SurfaceError> {
+        let mut s = Surface::new(tessellation)?;
+        s.exact = Some(exact);
+        Ok(s)
+    }
+
+    /// The exact surface behind the tessellation, if any.
+    pub fn exact(&self) -> Option<&dyn ExactSurface> {
+        self.exact.as_deref()
+    }
+
+    /// The closest point of the surface to `p`: on the exact surface, if there is one
+    /// ([`Surface::with_exact`]), else on the triangles.
     pub fn closest(&self, p: Vec3) -> Result<SurfacePoint, SurfaceError> {
+        let mut at = self.closest_on_tessellation(p)?;
+        if let Some(x) = self.exact.as_ref().and_then(|e| e.project(p, &at)) {
+            if x.position.is_finite() && x.normal.is_finite() {
+                // The exact surface is smooth: its normal is both the geometric and the smooth one.
+                at.position = x.position;
+                at.normal = x.normal;
+                at.smooth_normal = x.normal;
+                at.distance = p.distance(x.position);
+            }
+        }
+        Ok(at)
+    }
+
+    /// The closest point of the triangles to `p`, ignoring any exact surface.
+    pub fn closest_on_tessellation(&self, p: Vec3) -> Result<SurfacePoint, SurfaceError> {
         if !p.is_finite() {
             return Err(SurfaceError::NonFiniteQuery(p.to_array()));
         }
@@ -364,6 +407,9 @@ impl Surface {
     /// those edges have zero length.
     pub fn local_edge_length(&self, face: usize) -> Result<f32, SurfaceError> {
         let vs = self.face(face)?;
+        if let Some(l) = self.exact.as_ref().and_then(|e| e.local_edge_length(face)) {
+            return Ok(l);
+        }
         let mut ring: Vec<u32> = Vec::new();
         for &v in vs {
             let (s, e) = (
@@ -391,13 +437,16 @@ impl Surface {
     /// The local edge length where a closest-point query landed.
     pub fn local_edge_length_at(&self, at: &SurfacePoint) -> f32 {
         self.local_edge_length(at.face)
-            .unwrap_or(self.mean_edge_length)
+            .unwrap_or(self.mean_edge_length())
     }
 
     /// Mean length of the polygons' edges (a shared edge counted once per polygon using it), as
     /// [`PolyMesh::mean_edge_length`] computes it.
     pub fn mean_edge_length(&self) -> f32 {
-        self.mean_edge_length
+        match &self.exact {
+            Some(e) => e.mean_edge_length(),
+            None => self.mean_edge_length,
+        }
     }
 
     /// Bounding box of the mesh's points.
@@ -434,6 +483,9 @@ impl Surface {
     /// Area of polygon `face` (the length of its vector area; for a planar polygon, its area).
     pub fn face_area(&self, face: usize) -> Result<f32, SurfaceError> {
         self.face(face)?;
+        if let Some(a) = self.exact.as_ref().and_then(|e| e.face_area(face)) {
+            return Ok(a);
+        }
         Ok(self.face_areas[face])
     }
 
