@@ -37,6 +37,8 @@ pub struct Loaded {
     pub exists: bool,
     /// A deformer method to author (`profile` | `wire`); `None` leaves it as it is.
     pub deformer: Option<String>,
+    /// A rest pose to author (`projection` | `preceding`); `None` leaves it as it is.
+    pub rest_pose: Option<String>,
     was_bound: bool,
 }
 
@@ -230,6 +232,7 @@ impl Session {
             deformer: None,
             was_bound: c.binding.is_some(),
         })
+            rest_pose: None,
     }
 
     fn widths(&self, curvenet: &str, n: usize) -> Result<Vec<f32>, EditError> {
@@ -283,6 +286,7 @@ impl Session {
             deformer: None,
             was_bound: false,
         })
+            rest_pose: None,
     }
 
     /// Authors `loaded` into the edit layer (in memory; [`Session::save`] writes it).
@@ -325,6 +329,7 @@ impl Session {
             deformer: loaded.deformer.clone(),
             binding,
         };
+            rest_pose: loaded.rest_pose.clone(),
         self.layer
             .write_curvenet(&loaded.path, &spec, !loaded.exists)?;
         Ok(())

@@ -38,6 +38,8 @@ pub struct CurvenetSpec {
     pub basis: Option<String>,
     pub surface: Option<String>,
     pub deformer: Option<String>,
+    /// `projection` | `preceding`.
+    pub rest_pose: Option<String>,
     /// `Some(Some(b))` binds, `Some(None)` removes the binding.
     pub binding: Option<Option<BindingSpec>>,
 }
@@ -196,6 +198,7 @@ impl RigLayer {
             for (name, token) in [
                 ("curvenet:basis", &spec.basis),
                 ("curvenet:deformer", &spec.deformer),
+                ("curvenet:restPose", &spec.rest_pose),
             ] {
                 if let Some(token) = token {
                     set_uniform(data, &prim_s, name, "token", Value::token(token.as_str()))?;

@@ -49,7 +49,7 @@ pub struct DrawOptions {
 pub enum EditCommand {
     /// Start a new curvenet on a mesh.
     #[command(
-        after_help = "Example:\n  curvenet create shot.usda /Arm/ElbowNet --mesh /Arm/Mesh --layer rig_arms.usda"
+        after_help = "Examples:\n  curvenet create shot.usda /Arm/ElbowNet --mesh /Arm/Mesh --layer rig_arms.usda\n  curvenet create shot.usda /Arm/ElbowNet --mesh /Arm/Mesh --rest-pose preceding --layer rig_arms.usda"
     )]
     Create {
         #[command(flatten)]
@@ -61,6 +61,10 @@ pub enum EditCommand {
         basis: String,
         #[arg(long, value_parser = ["profile", "wire"])]
         deformer: Option<String>,
+        /// What the profile deformer deforms from: the pose the curvenet is drawn in
+        /// (`projection`, the schema's fallback) or the mesh as skinning left it (`preceding`).
+        #[arg(long, value_parser = ["projection", "preceding"])]
+        rest_pose: Option<String>,
     },
     /// Remove a curvenet's spec from the edit layer.
     #[command(
@@ -278,6 +282,7 @@ pub fn run(cmd: EditCommand) -> Result<ExitCode> {
             mesh,
             basis,
             deformer,
+            rest_pose,
         } => {
             let basis = if basis == "catmullRom" {
                 Basis::CatmullRom
@@ -286,6 +291,7 @@ pub fn run(cmd: EditCommand) -> Result<ExitCode> {
             };
             let mut loaded = session.create(&common.curvenet, mesh, basis)?;
             loaded.deformer = deformer.clone();
+            loaded.rest_pose = rest_pose.clone();
             (loaded, json!({"created": common.curvenet, "mesh": mesh}))
         }
         EditCommand::Draw {
