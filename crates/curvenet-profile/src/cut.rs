@@ -3,56 +3,78 @@
 //!
 //! Built once, in the projection pose, by [`bind`]:
 //!
-//! 1. **Projection.** Every rest sample q̆ goes to its closest surface point p̆ (face, fan triangle,
-//!    barycentric coordinates) and is classified with the snapping tolerance
-//!    ε = [`SNAP_RATIO`] × the bounding-box diagonal D as a vertex, edge or face sample. A sample
-//!    farther than [`BindOptions::max_distance_ratio`] × D from the surface is an error naming it.
-//!    The offset p̆ − q̆ is kept ([`SampleBinding::offset`]) for the offset-preserving targets
-//!    p = q − F (q̆ − p̆); at rest those targets are p̆ ([`Binding::rest_targets`]).
-//! 2. **Tracing.** Each segment (two consecutive samples of a curve) is walked over the surface
-//!    from face to face: in the current face's own plane the chord towards the far sample leaves
-//!    the (convex) face through one edge; a cut vertex is inserted there and the walk continues in
-//!    the face across that edge. A crossing corner interpolates the segment's two samples with the
-//!    parameter of the crossing's projection onto the chord p̆ₐp̆_b (exactly the crossing on
-//!    planar stretches of the surface, so that C reproduces the rest corners there).
-//! 3. **Arrangement.** Per touched input face, the face boundary (split at its cut vertices) and
-//!    the curve pieces inside it form a planar straight-line graph in the face's plane. Outgoing
-//!    halfedges are sorted by angle around every node and the cut faces are the cycles of
-//!    "turn to the next halfedge clockwise from the one you came in on". A crack (a curve piece
-//!    ending inside the face) is walked along one side and back along the other, so its corners
-//!    appear twice — left values on one pass, right values on the other — and the polygon stays
-//!    simple. Curve samples where several curve ends meet (the knot of an intersection, sampled
-//!    once per curve end) are one node of the graph.
-//! 4. **Corner sources.** A corner at an input vertex copies that vertex
-//!    ([`CornerSource::Vertex`](crate::solve::CornerSource::Vertex)); a corner on the curve takes
-//!    the constraint values of the side the cut face lies on: constraint `2k` (left, the side of
-//!    N × t) or `2k + 1` (right), at a sample directly, at a crossing interpolated between the
-//!    segment's two samples on that side.
+//! 1. **Projection.** Every rest sample q̆ goes to its closest surface point p̆ and is classified
+//!    with the snapping tolerance ε = [`SNAP_RATIO`] × the bounding-box diagonal D: within ε of a
+//!    mesh vertex it *is* that vertex, within ε of an edge it lies on that edge, otherwise inside
+//!    its face ([`SampleBinding::location`]); p̆ is snapped accordingly. A sample farther than
+//!    [`BindOptions::max_distance_ratio`] × D from the surface is an error naming it. The offset
+//!    p̆ − q̆ is kept ([`SampleBinding::offset`]) for the offset-preserving targets
+//!    p = q − F (q̆ − p̆); at rest those targets are p̆ ([`Binding::rest_targets`]). The samples of
+//!    one knot (an intersection is sampled once per curve end) become one point.
+//! 2. **Tracing** (`trace.rs`). Each segment (two consecutive samples of a curve) is walked over
+//!    the surface as straight pieces, each inside one face or along one edge. From a point inside
+//!    a face, on an edge or at a vertex, the walk takes the face whose plane sees the far sample
+//!    in its interior and leaves it where the chord does — through an edge (a cut vertex on it,
+//!    a [`Crossing`]) or through a vertex (within ε; the cut vertex is the mesh vertex). Where the
+//!    far sample lies on the line of an edge at the current point (within ε in that face's plane)
+//!    the walk runs along the edge instead, and two samples on edges meeting at a vertex, sharing
+//!    no face, follow those two edges when that path turns by less than [`EDGE_PATH_TURN`] (a
+//!    curve drawn along an edge loop). A piece ends the walk as soon as both ends lie on one face.
+//! 3. **Arrangement** (`arrangement.rs`). Per touched input face, the face boundary (split at the
+//!    curve points on its edges) and the curve pieces inside it form a planar straight-line graph
+//!    in the face's plane. A piece along an edge is that boundary stretch itself, on the side of
+//!    the curve the face lies on. Outgoing halfedges are sorted by angle around every node and the
+//!    cut faces are the cycles of "turn to the next halfedge clockwise from the one you came in
+//!    on". A crack (a curve piece ending inside the face) is walked along one side and back along
+//!    the other, so its corners appear twice — left values on one pass, right values on the
+//!    other — and the polygon stays simple.
+//! 4. **Corner sources** (`corners.rs`). A corner at an input vertex off the curvenet copies that
+//!    vertex ([`CornerSource::Vertex`](crate::solve::CornerSource::Vertex)); a corner on the curve
+//!    takes the constraint values of the side its cut face lies on: constraint `2k` (left, the
+//!    side of N × t) or `2k + 1` (right), at a sample directly, between samples interpolated with
+//!    the parameter of the corner's projection onto the chord p̆ₐp̆_b. The side is read off the
+//!    nearest curve halfedge clockwise around the corner's node, even when it lies in another
+//!    face (a face touching the curve at one vertex or edge point only). Where the curvenet
+//!    passes a mesh vertex every corner there is a constraint corner
+//!    ([`Corner::on_vertex`]): the vertex is no unknown and moves with the curve. Each
+//!    constrained corner carries its offset from the chord ([`Corner::offset`]), which the
+//!    solver turns into an offset-preserving target, so the rest pose is reproduced exactly on
+//!    curved surfaces too.
 //!
 //! **Islands.** A connected part of the curvenet that lies inside a single face, touching none of
-//! its edges, cannot cut it into anything but holes, which the polygon Laplacian has no room for.
-//! It is removed: its samples are flagged ([`SampleBinding::island`]), no corner refers to their
-//! constraints, and whatever the frames say about them has no effect on the mesh.
+//! its edges or vertices, cannot cut it into anything but holes, which the polygon Laplacian has
+//! no room for. It is removed: its samples are flagged ([`SampleBinding::island`]), no corner
+//! refers to their constraints, and whatever the frames say about them has no effect on the mesh.
 //!
-//! **Supported.** Triangles, quads and convex, nearly planar n-gons; curves crossing faces
-//! through edge interiors, running inside faces, ending inside faces (cracks), closed loops, and
-//! intersections at knots inside faces. **Unsupported** (a [`CutError::Unsupported`] naming the
-//! sample and face, never a wrong mesh): samples on mesh vertices or edges (within ε), curves
-//! through mesh vertices or along edges, two curves crossing or touching away from a shared knot,
-//! two crossings of one edge at the same point, curves reaching a boundary or non-manifold edge,
-//! and curves entering non-convex, non-planar or degenerate faces. Since no curve ever stands on a
-//! mesh vertex here, no corner needs [`Corner::on_vertex`].
+//! **Boundaries.** A curve may run along, end on or touch a boundary edge or vertex; beside a
+//! boundary edge there is one face, so only the side of the curve that face lies on is read.
+//!
+//! **Supported.** Triangles, quads and convex, nearly planar n-gons wherever a curve runs inside
+//! them (faces a curve only touches at a vertex or along an edge may be anything); curves
+//! crossing edges, through vertices, along edges, ending inside faces (cracks), on edges or at
+//! vertices, closed loops, and intersections at knots inside faces, on edges or at vertices.
+//! **Unsupported** (a [`CutError::Unsupported`] naming the sample and face, never a wrong mesh),
+//! because the cut is ill-posed there: two curves crossing or touching away from a shared knot
+//! (including two curve points within ε on one edge, or two curves at one mesh vertex), two
+//! pieces overlapping, a curve running off the mesh boundary, non-manifold or inconsistently
+//! oriented edges on a curve's path, and curves entering non-convex, non-planar or degenerate
+//! faces.
 
 use crate::sampling::Sampling;
-use crate::solve::{Corner, CutMesh, SolveError};
+use crate::solve::{CutMesh, SolveError};
 use curvenet_geom::mesh::PolyMesh;
 use curvenet_geom::surface::{Surface, SurfaceError};
-use glam::{DVec2, DVec3};
+use glam::DVec3;
 use std::collections::HashMap;
 
 mod arrangement;
+mod corners;
+mod geom;
 #[cfg(test)]
 mod tests;
+mod trace;
+
+use geom::{barycentric, edge_key, refine, FaceGeom, Topology};
 
 /// The snapping tolerance, relative to the mesh's bounding-box diagonal.
 pub const SNAP_RATIO: f64 = 1e-5;
@@ -60,6 +82,11 @@ pub const SNAP_RATIO: f64 = 1e-5;
 /// How far a face's vertices may stand off its best plane, relative to the face's diameter, for a
 /// curve to be traced across it.
 pub const PLANARITY_RATIO: f64 = 1e-2;
+
+/// The largest turn, in radians, of a segment routed along two edges through their shared vertex
+/// (both samples on edges, no face holding both): 45°. Larger turns are traced across the faces
+/// between, as the straight chord would be.
+pub const EDGE_PATH_TURN: f64 = std::f64::consts::FRAC_PI_4;
 
 /// Why the mesh could not be cut along the curvenet.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -119,35 +146,77 @@ impl Default for BindOptions {
     }
 }
 
+/// A place on the input mesh, in terms of its vertices (so it can be found again on any copy of
+/// the mesh with the same topology, e.g. a skinned one).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SurfaceLocation {
+    /// Exactly at input vertex `0`.
+    Vertex(u32),
+    /// On the input edge `edge` (lower vertex index first) at (1 − s)·edge[0] + s·edge[1],
+    /// 0 < s < 1.
+    Edge { edge: [u32; 2], s: f64 },
+    /// Inside input face `face`: barycentric weights of three of its vertices (its fan triangle).
+    Face {
+        face: usize,
+        vertices: [u32; 3],
+        barycentric: [f64; 3],
+    },
+}
+
+impl SurfaceLocation {
+    /// The point on a mesh whose vertices are at `points`; `None` if an index is out of range.
+    pub fn position(&self, points: &[DVec3]) -> Option<DVec3> {
+        let at = |v: u32| points.get(v as usize).copied();
+        match *self {
+            SurfaceLocation::Vertex(v) => at(v),
+            SurfaceLocation::Edge { edge, s } => Some(at(edge[0])?.lerp(at(edge[1])?, s)),
+            SurfaceLocation::Face {
+                vertices,
+                barycentric,
+                ..
+            } => {
+                let mut p = DVec3::ZERO;
+                for (v, w) in vertices.iter().zip(barycentric) {
+                    p += at(*v)? * w;
+                }
+                Some(p)
+            }
+        }
+    }
+}
+
 /// Where a rest sample sits on the surface.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SampleBinding {
-    /// The input face holding the closest point.
+    /// An input face holding the (snapped) surface point.
     pub face: usize,
     /// Its fan triangle ([`Surface::triangles`]).
     pub triangle: usize,
-    /// Weights of the triangle's corners.
+    /// Weights of the triangle's corners for the surface point.
     pub barycentric: [f64; 3],
-    /// The closest surface point p̆ (the corner position at this sample).
+    /// The surface point p̆ (the corner position at this sample): the closest point, snapped to
+    /// the vertex or edge it is within ε of; for the samples of one knot, the knot's first
+    /// sample's.
     pub surface: DVec3,
     /// p̆ − q̆: from the rest sample to its surface point.
     pub offset: DVec3,
+    /// The surface point as a vertex, edge or face location.
+    pub location: SurfaceLocation,
     /// Part of a curvenet island inside one face, removed from the cut (no corner uses it).
     pub island: bool,
 }
 
-/// A cut vertex where a segment crosses an input edge.
+/// A cut vertex between two samples of a segment: where it crosses an input edge or passes an
+/// input vertex.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Crossing {
     /// The segment's samples, in walking order.
     pub a: usize,
     pub b: usize,
-    /// The chord parameter: the corner interpolates (1 − t)·a + t·b.
+    /// The chord parameter: the corner interpolates (1 − t)·a + t·b (plus its offset).
     pub t: f64,
-    /// The input edge, lower vertex index first.
-    pub edge: [u32; 2],
-    /// Position along the edge from `edge[0]` to `edge[1]`.
-    pub s: f64,
+    /// On an edge interior or at a vertex.
+    pub location: SurfaceLocation,
     /// The crossing in the projection pose.
     pub position: DVec3,
 }
@@ -160,9 +229,14 @@ pub struct Binding {
     pub cut: CutMesh,
     /// The input face each cut face came from.
     pub face_origin: Vec<usize>,
+    /// Where each cut corner lies on the input mesh, parallel to `cut.corners`: vertex corners
+    /// and corners where the curve passes a vertex at that vertex, crossings on their edge,
+    /// samples wherever they were bound. To carry the cut mesh onto a deformed copy of the input
+    /// mesh, evaluate these there ([`SurfaceLocation::position`]).
+    pub corner_locations: Vec<SurfaceLocation>,
     /// One per sample, in global sample order.
     pub samples: Vec<SampleBinding>,
-    /// Every cut vertex on an input edge.
+    /// Every cut vertex between samples (on an edge or at a vertex).
     pub crossings: Vec<Crossing>,
     /// ε, the snapping tolerance used.
     pub tolerance: f64,
@@ -178,128 +252,7 @@ impl Binding {
     }
 }
 
-/// A face's plane: origin, orthonormal axes `u`, `v` with `u × v = normal` (its winding's normal).
-#[derive(Clone, Copy, Debug)]
-struct Frame {
-    origin: DVec3,
-    u: DVec3,
-    v: DVec3,
-}
-
-impl Frame {
-    fn to2(&self, p: DVec3) -> DVec2 {
-        let d = p - self.origin;
-        DVec2::new(d.dot(self.u), d.dot(self.v))
-    }
-}
-
-/// An input face prepared for tracing.
-#[derive(Clone, Debug)]
-struct FaceGeom {
-    verts: Vec<u32>,
-    p3: Vec<DVec3>,
-    p2: Vec<DVec2>,
-    frame: Option<Frame>,
-    convex: bool,
-    planar: bool,
-}
-
-impl FaceGeom {
-    fn new(verts: &[u32], points: &[DVec3]) -> FaceGeom {
-        let p3: Vec<DVec3> = verts
-            .iter()
-            .map(|&v| points.get(v as usize).copied().unwrap_or(DVec3::ZERO))
-            .collect();
-        let n = p3.len().max(1) as f64;
-        let origin = p3.iter().copied().sum::<DVec3>() / n;
-        let mut normal = DVec3::ZERO;
-        let mut longest = (0.0, DVec3::ZERO);
-        for (k, a) in p3.iter().enumerate() {
-            let b = p3.get((k + 1) % p3.len()).copied().unwrap_or(*a);
-            normal += (*a - origin).cross(b - origin);
-            let e = b - *a;
-            if e.length_squared() > longest.0 {
-                longest = (e.length_squared(), e);
-            }
-        }
-        let frame = normal.try_normalize().and_then(|nn| {
-            let u = (longest.1 - nn * longest.1.dot(nn)).try_normalize()?;
-            Some(Frame {
-                origin,
-                u,
-                v: nn.cross(u),
-            })
-        });
-        let (p2, convex, planar) = match frame {
-            Some(fr) => {
-                let p2: Vec<DVec2> = p3.iter().map(|p| fr.to2(*p)).collect();
-                let diameter = longest.0.sqrt();
-                let normal = fr.u.cross(fr.v);
-                let planar = p3
-                    .iter()
-                    .all(|p| (*p - origin).dot(normal).abs() <= PLANARITY_RATIO * diameter);
-                let m = p2.len();
-                let convex = (0..m).all(|k| {
-                    let a = p2.get(k).copied().unwrap_or_default();
-                    let b = p2.get((k + 1) % m).copied().unwrap_or_default();
-                    let c = p2.get((k + 2) % m).copied().unwrap_or_default();
-                    (b - a).perp_dot(c - b) >= -1e-9 * diameter * diameter
-                });
-                (p2, convex, planar)
-            }
-            None => (Vec::new(), false, false),
-        };
-        FaceGeom {
-            verts: verts.to_vec(),
-            p3,
-            p2,
-            frame,
-            convex,
-            planar,
-        }
-    }
-
-    fn len(&self) -> usize {
-        self.verts.len()
-    }
-
-    /// The frame, if the face may be cut.
-    fn cuttable(&self, face: usize, sample: usize) -> Result<Frame, CutError> {
-        let unsupported = |what| CutError::Unsupported {
-            what,
-            sample: Some(sample),
-            face: Some(face),
-        };
-        let frame = self
-            .frame
-            .ok_or(unsupported("a curve enters a face without area"))?;
-        if !self.convex {
-            return Err(unsupported("a curve enters a non-convex face"));
-        }
-        if !self.planar {
-            return Err(unsupported("a curve enters a non-planar face"));
-        }
-        Ok(frame)
-    }
-
-    fn edge2(&self, k: usize) -> (DVec2, DVec2) {
-        let m = self.p2.len().max(1);
-        (
-            self.p2.get(k).copied().unwrap_or_default(),
-            self.p2.get((k + 1) % m).copied().unwrap_or_default(),
-        )
-    }
-
-    fn edge_verts(&self, k: usize) -> (u32, u32) {
-        let m = self.verts.len().max(1);
-        (
-            self.verts.get(k).copied().unwrap_or(0),
-            self.verts.get((k + 1) % m).copied().unwrap_or(0),
-        )
-    }
-}
-
-/// One end of a curve piece inside a face.
+/// One end of a curve piece.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum End {
     /// A sample (global index).
@@ -308,11 +261,67 @@ enum End {
     Crossing(usize),
 }
 
-/// A straight piece of a segment inside one face, in walking order.
+/// A straight piece of a segment, in walking order: inside one face, or along one of its edges.
 #[derive(Clone, Copy, Debug)]
 struct Piece {
     from: End,
     to: End,
+    along: bool,
+}
+
+/// A curve point: one per knot group of samples and one per crossing.
+#[derive(Clone, Copy, Debug)]
+struct Point {
+    location: SurfaceLocation,
+    position: DVec3,
+}
+
+/// The curve points and where they are, so that no two claim one vertex or coincide on an edge.
+#[derive(Debug, Default)]
+struct Points {
+    list: Vec<Point>,
+    by_vertex: HashMap<u32, usize>,
+    by_edge: HashMap<(u32, u32), Vec<usize>>,
+    /// Per sample, its point.
+    of_sample: Vec<usize>,
+    /// Per crossing, its point.
+    of_crossing: Vec<usize>,
+}
+
+impl Points {
+    /// Adds a point; a second point on one vertex is refused (two curves meeting there without a
+    /// shared knot, or one curve passing it twice).
+    fn add(&mut self, p: Point, sample: usize, face: usize) -> Result<usize, CutError> {
+        let id = self.list.len();
+        match p.location {
+            SurfaceLocation::Vertex(v) => {
+                if self.by_vertex.insert(v, id).is_some() {
+                    return Err(CutError::Unsupported {
+                        what: "two curve points at one mesh vertex (curves meeting there must share a knot)",
+                        sample: Some(sample),
+                        face: Some(face),
+                    });
+                }
+            }
+            SurfaceLocation::Edge { edge, .. } => {
+                self.by_edge.entry((edge[0], edge[1])).or_default().push(id)
+            }
+            SurfaceLocation::Face { .. } => {}
+        }
+        self.list.push(p);
+        Ok(id)
+    }
+
+    fn of_end(&self, end: End) -> Option<usize> {
+        match end {
+            End::Sample(k) => self.of_sample.get(k).copied(),
+            End::Crossing(c) => self.of_crossing.get(c).copied(),
+        }
+    }
+
+    fn get(&self, id: usize) -> Option<&Point> {
+        self.list.get(id)
+    }
 }
 
 /// Cuts `mesh` (in the projection pose) along the curvenet sampled by `sampling`, whose rest
@@ -346,28 +355,7 @@ pub fn bind(
     let diagonal = (hi - lo).length();
     let eps = SNAP_RATIO * diagonal;
     let max_distance = ratio * diagonal;
-
-    // Faces and edges.
-    let mut faces = Vec::with_capacity(mesh.num_faces());
-    let mut start = 0usize;
-    for &c in &mesh.face_counts {
-        let verts =
-            mesh.face_indices
-                .get(start..start + c as usize)
-                .ok_or(CutError::Arrangement {
-                    face: faces.len(),
-                    what: "face indices out of range",
-                })?;
-        faces.push(FaceGeom::new(verts, &points));
-        start += c as usize;
-    }
-    let mut edges: HashMap<(u32, u32), Vec<(usize, usize)>> = HashMap::new();
-    for (f, g) in faces.iter().enumerate() {
-        for k in 0..g.len() {
-            let (u, v) = g.edge_verts(k);
-            edges.entry((u.min(v), u.max(v))).or_default().push((f, k));
-        }
-    }
+    let topo = Topology::new(mesh, points)?;
 
     // Curve of each sample, for error messages, and the sampling's numbering.
     let mut curve_of = vec![0usize; n_samples];
@@ -403,7 +391,7 @@ pub fn bind(
                 face: sp.face,
                 what: "closest point on an unknown triangle",
             })?;
-        let corners = tri.map(|v| points.get(v as usize).copied().unwrap_or(DVec3::ZERO));
+        let corners = tri.map(|v| topo.point(v));
         let (p, bary) = refine(*q, corners).unwrap_or_else(|| {
             let b = sp.barycentric.map(f64::from);
             let sum = b[0] + b[1] + b[2];
@@ -423,31 +411,36 @@ pub fn bind(
                 tolerance: max_distance,
             });
         }
-        let face = faces.get(sp.face).ok_or(CutError::Arrangement {
+        let face = topo.face(sp.face).ok_or(CutError::Arrangement {
             face: sp.face,
             what: "closest point on an unknown face",
         })?;
-        let frame = face.cuttable(sp.face, k)?;
-        classify(face, frame.to2(p), eps, sp.face, k)?;
+        let (location, p) = classify(face, sp.face, tri, p, bary, eps, k)?;
+        let bary = barycentric(p, corners).unwrap_or(bary);
         samples.push(SampleBinding {
             face: sp.face,
             triangle: sp.triangle,
             barycentric: bary,
             surface: p,
             offset: p - *q,
+            location,
             island: false,
         });
     }
 
-    // Knots sampled once per curve end are one node: `group[k]` is the first sample of k's knot.
+    // Knots sampled once per curve end are one point: `group[k]` is the first sample of k's
+    // knot, whose surface point and location the others take.
     let mut group: Vec<usize> = (0..n_samples).collect();
     let mut by_knot: HashMap<u32, usize> = HashMap::new();
     for (k, s) in sampling.samples().enumerate() {
         let Some(knot) = s.knot else { continue };
         match by_knot.get(&knot) {
             Some(&first) => {
-                let (pa, pb) = (sample_point(&samples, first), sample_point(&samples, k));
-                let distance = (pa - pb).length();
+                let (Some(pa), Some(pb)) = (samples.get(first).copied(), samples.get(k).copied())
+                else {
+                    continue;
+                };
+                let distance = (pa.surface - pb.surface).length();
                 if distance > eps {
                     return Err(CutError::SplitKnot {
                         sample: k,
@@ -456,8 +449,11 @@ pub fn bind(
                         distance,
                     });
                 }
-                if let Some(g) = group.get_mut(k) {
+                if let (Some(g), Some(s)) = (group.get_mut(k), samples.get_mut(k)) {
                     *g = first;
+                    s.surface = pa.surface;
+                    s.location = pa.location;
+                    s.offset = pa.surface - positions.get(k).copied().unwrap_or(pa.surface);
                 }
             }
             None => {
@@ -465,59 +461,79 @@ pub fn bind(
             }
         }
     }
+    let mut registry = Points::default();
+    for (k, s) in samples.iter().enumerate() {
+        let g = group.get(k).copied().unwrap_or(k);
+        let id = if g == k {
+            registry.add(
+                Point {
+                    location: s.location,
+                    position: s.surface,
+                },
+                k,
+                s.face,
+            )?
+        } else {
+            registry
+                .of_sample
+                .get(g)
+                .copied()
+                .ok_or(CutError::TooLarge)?
+        };
+        registry.of_sample.push(id);
+    }
 
     // (2) Tracing.
     let mut crossings: Vec<Crossing> = Vec::new();
-    let mut pieces: Vec<Vec<Piece>> = vec![Vec::new(); faces.len()];
-    // Per face and edge slot: crossings on that edge.
-    let mut on_edge: HashMap<(usize, usize), Vec<usize>> = HashMap::new();
-    for curve in &sampling.curves {
-        let n = curve.samples.len();
-        let segs = curve.segment_count();
-        for j in 0..segs {
-            let a = curve.first + j;
-            let b = curve.first + (j + 1) % n;
-            trace(
-                a,
-                b,
-                &samples,
-                &faces,
-                &edges,
-                &points,
-                eps,
-                &mut crossings,
-                &mut pieces,
-                &mut on_edge,
-            )?;
+    let mut pieces: Vec<Vec<Piece>> = vec![Vec::new(); topo.faces.len()];
+    {
+        let mut tracer = trace::Tracer {
+            topo: &topo,
+            samples: &samples,
+            eps,
+            points: &mut registry,
+            crossings: &mut crossings,
+            pieces: &mut pieces,
+            seg: (0, 0),
+        };
+        for curve in &sampling.curves {
+            let n = curve.samples.len();
+            for j in 0..curve.segment_count() {
+                tracer.segment(curve.first + j, curve.first + (j + 1) % n)?;
+            }
         }
     }
 
-    // (3, 4) Arrangements and corners.
-    let n_constraints = 2 * n_samples;
-    let mut cut = CutMesh::new(points.clone(), n_constraints);
-    let mut face_origin = Vec::new();
+    // (3) Arrangements, face by face: untouched faces stay as they are.
+    let mut touched = vec![false; topo.faces.len()];
+    for (f, list) in pieces.iter().enumerate() {
+        if !list.is_empty() {
+            touched[f] = true;
+        }
+    }
+    for &v in registry.by_vertex.keys() {
+        for &(f, _) in topo.vertex_faces.get(v as usize).map_or(&[][..], |l| l) {
+            touched[f] = true;
+        }
+    }
+    for key in registry.by_edge.keys() {
+        for &(f, _) in topo.edge_faces(*key) {
+            touched[f] = true;
+        }
+    }
+    let mut rebuilt: Vec<(usize, Vec<corners::Proto>)> = Vec::new();
     let mut island = vec![false; n_samples];
-    for (f, face) in faces.iter().enumerate() {
-        let face_pieces = pieces.get(f).map(Vec::as_slice).unwrap_or(&[]);
-        let has_crossings = (0..face.len()).any(|k| on_edge.contains_key(&(f, k)));
-        if face_pieces.is_empty() && !has_crossings {
-            cut.push_face(
-                face.verts
-                    .iter()
-                    .zip(&face.p3)
-                    .map(|(&v, &p)| Corner::vertex(v, p)),
-            );
-            face_origin.push(f);
+    for (f, face) in topo.faces.iter().enumerate() {
+        if !touched.get(f).copied().unwrap_or(false) {
+            rebuilt.push((f, corners::untouched(face)));
             continue;
         }
         let input = arrangement::FaceInput {
             face: f,
             geom: face,
-            pieces: face_pieces,
-            on_edge: &on_edge,
+            pieces: pieces.get(f).map(Vec::as_slice).unwrap_or(&[]),
+            points: &registry,
             crossings: &crossings,
-            samples: &samples,
-            group: &group,
             eps,
         };
         let out = arrangement::build(&input)?;
@@ -526,192 +542,98 @@ pub fn bind(
                 *slot = true;
             }
         }
-        for polygon in out.faces {
-            cut.push_face(polygon);
-            face_origin.push(f);
-        }
+        rebuilt.extend(out.faces.into_iter().map(|c| (f, c)));
     }
     for (s, flag) in samples.iter_mut().zip(island) {
         s.island = flag;
     }
+
+    // (4) Corner sources, offsets and locations.
+    let (cut, face_origin, corner_locations) =
+        corners::resolve(rebuilt, &topo, &registry, &samples, n_samples)?;
     cut.validate()?;
     Ok(Binding {
         cut,
         face_origin,
+        corner_locations,
         samples,
         crossings,
         tolerance: eps,
     })
 }
 
-/// The closest point of triangle `t` to `q` in double precision, when it falls inside the
-/// triangle (the f32 query found the triangle; this removes its rounding): the point and its
-/// barycentric coordinates.
-fn refine(q: DVec3, t: [DVec3; 3]) -> Option<(DVec3, [f64; 3])> {
-    let n = (t[1] - t[0]).cross(t[2] - t[0]);
-    let n2 = n.length_squared();
-    if !(n2 > 0.0 && n2.is_finite()) {
-        return None;
+/// Where a surface point `p` of face `f` (in fan triangle `tri` at `bary`) lies: at a vertex of
+/// the face (within ε), on one of its edges, or inside it; and the point snapped there.
+fn classify(
+    face: &FaceGeom,
+    f: usize,
+    tri: [u32; 3],
+    p: DVec3,
+    bary: [f64; 3],
+    eps: f64,
+    sample: usize,
+) -> Result<(SurfaceLocation, DVec3), CutError> {
+    if let Some(k) =
+        (0..face.len()).find(|&k| (face.p3.get(k).copied().unwrap_or(p) - p).length() <= eps)
+    {
+        let v = face.verts.get(k).copied().unwrap_or(0);
+        return Ok((
+            SurfaceLocation::Vertex(v),
+            face.p3.get(k).copied().unwrap_or(p),
+        ));
     }
-    let p = q - n * ((q - t[0]).dot(n) / n2);
-    let w1 = (p - t[0]).cross(t[2] - t[0]).dot(n) / n2;
-    let w2 = (t[1] - t[0]).cross(p - t[0]).dot(n) / n2;
-    let b = [1.0 - w1 - w2, w1, w2];
-    b.iter().all(|w| *w >= -1e-9).then_some((p, b))
-}
-
-fn sample_point(samples: &[SampleBinding], k: usize) -> DVec3 {
-    samples.get(k).map_or(DVec3::ZERO, |s| s.surface)
-}
-
-/// Refuses samples on a vertex or an edge of their face (within ε).
-fn classify(face: &FaceGeom, p: DVec2, eps: f64, f: usize, sample: usize) -> Result<(), CutError> {
-    let unsupported = |what| CutError::Unsupported {
-        what,
-        sample: Some(sample),
-        face: Some(f),
-    };
-    if face.p2.iter().any(|v| (*v - p).length() <= eps) {
-        return Err(unsupported("a sample lies on a mesh vertex"));
-    }
+    // On an edge: within ε of it, measured in the face's plane where it has one (a point the
+    // f32 query put a hair outside the face counts too), else in space.
+    let mut best: Option<(f64, usize, f64)> = None;
     for k in 0..face.len() {
-        let (a, b) = face.edge2(k);
-        let e = b - a;
-        let len = e.length();
-        if len == 0.0 {
+        let (a3, b3) = (
+            face.p3.get(k).copied().unwrap_or(p),
+            face.p3.get((k + 1) % face.len()).copied().unwrap_or(p),
+        );
+        let e = b3 - a3;
+        let len2 = e.length_squared();
+        if len2 == 0.0 {
             continue;
         }
-        if e.perp_dot(p - a) / len <= eps {
-            return Err(unsupported("a sample lies on (or outside) a mesh edge"));
+        let s = (p - a3).dot(e) / len2;
+        if !(0.0..=1.0).contains(&s) {
+            continue;
+        }
+        let distance = match face.frame {
+            Some(fr) => {
+                let (a, b) = face.edge2(k);
+                let e2 = b - a;
+                (e2.perp_dot(fr.to2(p) - a) / e2.length().max(f64::MIN_POSITIVE)).abs()
+            }
+            None => (p - a3.lerp(b3, s)).length(),
+        };
+        if distance <= eps && best.is_none_or(|(d, _, _)| distance < d) {
+            best = Some((distance, k, s));
         }
     }
-    Ok(())
-}
-
-/// Walks segment a → b across the surface, recording its pieces per face and its crossings.
-#[allow(clippy::too_many_arguments)]
-fn trace(
-    a: usize,
-    b: usize,
-    samples: &[SampleBinding],
-    faces: &[FaceGeom],
-    edges: &HashMap<(u32, u32), Vec<(usize, usize)>>,
-    points: &[DVec3],
-    eps: f64,
-    crossings: &mut Vec<Crossing>,
-    pieces: &mut [Vec<Piece>],
-    on_edge: &mut HashMap<(usize, usize), Vec<usize>>,
-) -> Result<(), CutError> {
-    let (sa, sb) = match (samples.get(a), samples.get(b)) {
-        (Some(sa), Some(sb)) => (sa, sb),
-        _ => return Err(CutError::TraceLost { a, b, face: 0 }),
-    };
-    let chord = sb.surface - sa.surface;
-    if chord.length() <= eps {
-        return Err(CutError::Unsupported {
-            what: "a segment shorter than the snapping tolerance",
-            sample: Some(a),
-            face: Some(sa.face),
-        });
-    }
-    let mut face = sa.face;
-    let mut pos = sa.surface;
-    let mut end = End::Sample(a);
-    let mut prev_t = 0.0;
-    let lost = |face| CutError::TraceLost { a, b, face };
-    for _ in 0..=faces.len() {
-        if face == sb.face {
-            pieces.get_mut(face).ok_or(lost(face))?.push(Piece {
-                from: end,
-                to: End::Sample(b),
-            });
-            return Ok(());
-        }
-        let geom = faces.get(face).ok_or(lost(face))?;
-        let frame = geom.cuttable(face, a)?;
-        let s = frame.to2(pos);
-        let d = frame.to2(sb.surface) - s;
-        if d.length() <= eps {
-            return Err(lost(face));
-        }
-        // The exit: the first edge the ray leaves the convex face through.
-        let mut exit: Option<(usize, f64, f64)> = None;
-        for k in 0..geom.len() {
-            let (p0, p1) = geom.edge2(k);
-            let e = p1 - p0;
-            let denom = d.perp_dot(e);
-            // Leaving through an edge of a counter-clockwise face: d points to its right.
-            if e.perp_dot(d) >= 0.0 || denom == 0.0 {
-                continue;
-            }
-            let w = p0 - s;
-            let lambda = w.perp_dot(e) / denom;
-            let mu = w.perp_dot(d) / denom;
-            if !(-1e-12..=1.0 + 1e-12).contains(&mu) || lambda < -eps {
-                continue;
-            }
-            if exit.is_none_or(|(_, l, _)| lambda < l) {
-                exit = Some((k, lambda, mu));
-            }
-        }
-        let (k, _, mu) = exit.ok_or(lost(face))?;
-        let (u, v) = geom.edge_verts(k);
-        let (pu, pv) = (
-            points.get(u as usize).copied().ok_or(lost(face))?,
-            points.get(v as usize).copied().ok_or(lost(face))?,
+    if let Some((_, k, s)) = best {
+        let (u, v) = face.edge_verts(k);
+        let (a3, b3) = (
+            face.p3.get(k).copied().unwrap_or(p),
+            face.p3.get((k + 1) % face.len()).copied().unwrap_or(p),
         );
-        let len = (pv - pu).length();
-        if mu * len <= eps || (1.0 - mu) * len <= eps {
-            return Err(CutError::Unsupported {
-                what: "a curve passes through a mesh vertex",
-                sample: Some(a),
-                face: Some(face),
-            });
-        }
-        let x = pu + (pv - pu) * mu;
-        let key = (u.min(v), u.max(v));
-        let other = edges
-            .get(&key)
-            .and_then(|list| match list.as_slice() {
-                [p, q] => Some(if p.0 == face { *q } else { *p }),
-                _ => None,
-            })
-            .ok_or(CutError::Unsupported {
-                what: "a curve reaches a boundary or non-manifold edge",
-                sample: Some(a),
-                face: Some(face),
-            })?;
-        let (g, kg) = other;
-        if g == face || faces.get(g).map(|n| n.edge_verts(kg)) != Some((v, u)) {
-            return Err(CutError::Unsupported {
-                what: "a curve crosses an edge between inconsistently oriented faces",
-                sample: Some(a),
-                face: Some(face),
-            });
-        }
-        let t = (x - sa.surface).dot(chord) / chord.length_squared();
-        if !(t > prev_t && t < 1.0) {
-            return Err(lost(face));
-        }
-        let id = crossings.len();
-        crossings.push(Crossing {
-            a,
-            b,
-            t,
-            edge: [key.0, key.1],
-            s: if u < v { mu } else { 1.0 - mu },
-            position: x,
-        });
-        pieces.get_mut(face).ok_or(lost(face))?.push(Piece {
-            from: end,
-            to: End::Crossing(id),
-        });
-        on_edge.entry((face, k)).or_default().push(id);
-        on_edge.entry((g, kg)).or_default().push(id);
-        face = g;
-        pos = x;
-        end = End::Crossing(id);
-        prev_t = t;
+        let key = edge_key(u, v);
+        let s_key = if u == key.0 { s } else { 1.0 - s };
+        return Ok((
+            SurfaceLocation::Edge {
+                edge: [key.0, key.1],
+                s: s_key,
+            },
+            a3.lerp(b3, s),
+        ));
     }
-    Err(lost(face))
+    face.cuttable(f, sample)?;
+    Ok((
+        SurfaceLocation::Face {
+            face: f,
+            vertices: tri,
+            barycentric: bary,
+        },
+        p,
+    ))
 }

@@ -33,9 +33,19 @@
 //! 3. Poisson step: K x_v = −VᵀL_h(C x_c − y_h) for the three coordinates, x_c the per-constraint
 //!    target positions (already offset-corrected by the caller).
 //!
+//! **Corner offsets.** A constrained corner between two samples (an edge crossing, or a mesh vertex
+//! the curve passes through) lies off its samples' chord wherever the surface is curved, so C x̆_c
+//! alone would not give its rest position. Each such corner carries its offset
+//! δ = x̆ − (1 − t)·x̆_a − t·x̆_b ([`Corner::offset`]), and its value in the Poisson step is
+//! (1 − t)·x_a + t·x_b + F·δ with F = (1 − t)·F_a + t·F_b, its own harmonic value: the paper's
+//! offset-preserving targets, applied per corner. The correction enters the right-hand side as
+//! −VᵀL_hΔ (Δ the F·δ per corner) and the output of curve vertices; K is unchanged.
+//!
 //! With f_c ≡ M and x_c = M x̆_c + t, f_v ≡ M and x_v = M x̆_v + t solve both steps exactly on any
-//! mesh (planar or not) because L_h kills constants — provided C x̆_c reproduces the rest corners,
-//! i.e. edge-crossing corners lie on their segment's chord. The tests hold the solver to that.
+//! mesh (planar or not) because L_h kills constants and C x̆_c + δ reproduces the rest corners.
+//! The tests hold the solver to that. Under a [`RestPose`] the offsets stay those of the
+//! projection pose (carried by F); a rest pose that bends a stretch between two samples
+//! differently from the projection pose is reproduced only to the change in those offsets.
 //!
 //! **Projection vs rest.** L_h and K come from the corner positions given at build time (the
 //! projection pose). [`ProfileSolver::poisson`] takes an optional [`RestPose`] with the current
@@ -88,6 +98,13 @@ pub struct Corner {
     /// That vertex is then no unknown and its output is the mean of these corners' constraint
     /// values. For a [`CornerSource::Vertex`] corner it must be `None` or name the same vertex.
     pub on_vertex: Option<u32>,
+    /// For a constrained corner: its rest position minus the interpolation of its constraints'
+    /// rest targets, (1 − t)·x̆_a + t·x̆_b. A corner between two samples (an edge crossing, a mesh
+    /// vertex the curve passes) stands off their chord wherever the surface is curved; the
+    /// solver carries this offset with the corner's own gradient, so the corner's target is
+    /// (1 − t)·x_a + t·x_b + ((1 − t)·F_a + t·F_b)·offset — offset-preserving, like the samples'
+    /// own targets — and the rest pose is reproduced exactly. Zero for vertex corners (unused).
+    pub offset: DVec3,
 }
 
 impl Corner {
@@ -96,6 +113,7 @@ impl Corner {
             rest,
             source: CornerSource::Vertex(vertex),
             on_vertex: None,
+            offset: DVec3::ZERO,
         }
     }
 
@@ -104,6 +122,7 @@ impl Corner {
             rest,
             source: CornerSource::sample(constraint),
             on_vertex: None,
+            offset: DVec3::ZERO,
         }
     }
 
@@ -112,6 +131,7 @@ impl Corner {
             rest,
             source: CornerSource::Constraint { a, b, t },
             on_vertex: None,
+            offset: DVec3::ZERO,
         }
     }
 
@@ -121,6 +141,11 @@ impl Corner {
             on_vertex: Some(v),
             ..self
         }
+    }
+
+    /// The same corner with its offset from its constraints' interpolated rest targets.
+    pub fn with_offset(self, offset: DVec3) -> Corner {
+        Corner { offset, ..self }
     }
 }
 
@@ -193,7 +218,7 @@ impl CutMesh {
                 return Err(SolveError::FaceTooSmall { face, count });
             }
             for (corner, c) in self.corners[w[0]..w[1]].iter().enumerate() {
-                if !c.rest.is_finite() {
+                if !(c.rest.is_finite() && c.offset.is_finite()) {
                     return Err(SolveError::NonFiniteCorner { face, corner });
                 }
                 match c.source {
@@ -281,7 +306,7 @@ pub enum SolveError {
     FaceTooSmall { face: usize, count: usize },
     #[error("vertex {vertex} has a non-finite rest position")]
     NonFiniteVertex { vertex: usize },
-    #[error("face {face}, corner {corner}: non-finite rest position")]
+    #[error("face {face}, corner {corner}: non-finite rest position or offset")]
     NonFiniteCorner { face: usize, corner: usize },
     #[error(
         "face {face}, corner {corner}: vertex {vertex} is out of range for {vertices} vertices"
@@ -427,6 +452,10 @@ pub struct ProfileSolver {
     rest_moments: Vec<DVec3>,
     roles: Vec<VertexRole>,
     unknown_vertices: Vec<u32>,
+    /// Constrained corners with a non-zero [`Corner::offset`].
+    offsets: Vec<OffsetCorner>,
+    /// Per corner, its index in `offsets`, or `usize::MAX`.
+    offset_of: Vec<usize>,
     /// Corners standing on curve vertex v: `curve_corners[curve_starts[v]..curve_starts[v + 1]]`.
     curve_starts: Vec<usize>,
     curve_corners: Vec<usize>,
@@ -437,6 +466,18 @@ pub struct ProfileSolver {
     factor: Option<Factor>,
     split: bool,
     stats: BuildStats,
+}
+
+/// A constrained corner whose target is corrected by F·offset.
+#[derive(Clone, Copy, Debug)]
+struct OffsetCorner {
+    face: usize,
+    /// Its position within the face.
+    local: usize,
+    a: usize,
+    b: usize,
+    t: f64,
+    offset: DVec3,
 }
 
 #[derive(Debug)]
@@ -568,6 +609,26 @@ impl ProfileSolver {
                 },
             })
             .collect();
+
+        let mut offsets = Vec::new();
+        let mut offset_of = vec![usize::MAX; mesh.corners.len()];
+        for (face, w) in mesh.face_starts.windows(2).enumerate() {
+            for (local, c) in mesh.corners[w[0]..w[1]].iter().enumerate() {
+                if let CornerSource::Constraint { a, b, t } = c.source {
+                    if c.offset != DVec3::ZERO {
+                        offset_of[w[0] + local] = offsets.len();
+                        offsets.push(OffsetCorner {
+                            face,
+                            local,
+                            a: a as usize,
+                            b: b as usize,
+                            t,
+                            offset: c.offset,
+                        });
+                    }
+                }
+            }
+        }
 
         let mut curve_starts = vec![0usize; n_v + 1];
         for c in &mesh.corners {
@@ -719,6 +780,8 @@ impl ProfileSolver {
             rest_moments,
             roles,
             unknown_vertices,
+            offsets,
+            offset_of,
             curve_starts,
             curve_corners,
             held,
@@ -819,6 +882,7 @@ impl ProfileSolver {
             positions: vec![DVec3::ZERO; self.num_vertices],
             vertex_gradients: vec![DMat3::IDENTITY; self.num_vertices],
             face_gradients: vec![DMat3::IDENTITY; self.num_faces()],
+            offset_values: vec![DVec3::ZERO; self.offsets.len()],
             stats: FrameStats::default(),
             harmonic_done: false,
         })
@@ -830,7 +894,8 @@ impl ProfileSolver {
             && ws.coordinates.len() == n_u
             && ws.positions.len() == self.num_vertices
             && ws.vertex_gradients.len() == self.num_vertices
-            && ws.face_gradients.len() == self.num_faces();
+            && ws.face_gradients.len() == self.num_faces()
+            && ws.offset_values.len() == self.offsets.len();
         if fits {
             Ok(())
         } else {
@@ -913,6 +978,9 @@ impl ProfileSolver {
                 };
             }
             ws.face_gradients[f] = sum * (1.0 / (w[1] - w[0]) as f64);
+        }
+        for (slot, o) in ws.offset_values.iter_mut().zip(&self.offsets) {
+            *slot = constraint_value(o.a, o.b, o.t) * o.offset;
         }
         for (v, role) in self.roles.iter().enumerate() {
             ws.vertex_gradients[v] = match *role {
@@ -1016,6 +1084,23 @@ impl ProfileSolver {
                 row[2] += r.z;
             }
         }
+        // −VᵀL_hΔ: each offset corner's F·δ, spread over the unknowns of its face.
+        for (o, delta) in self.offsets.iter().zip(&ws.offset_values) {
+            if !self.face_has_unknown[o.face] {
+                continue;
+            }
+            let (start, end) = (self.face_starts[o.face], self.face_starts[o.face + 1]);
+            let n = end - start;
+            let lf = &self.lap[self.lap_starts[o.face]..self.lap_starts[o.face + 1]];
+            for (i, s) in self.sources[start..end].iter().enumerate() {
+                let Source::Unknown(u) = *s else { continue };
+                let l = lf[i * n + o.local];
+                let row = &mut rhs[u];
+                row[0] -= l * delta.x;
+                row[1] -= l * delta.y;
+                row[2] -= l * delta.z;
+            }
+        }
         let t1 = Instant::now();
         self.solve3(rhs, &mut ws.lanes)?;
         ws.stats.poisson_solve = t1.elapsed();
@@ -1031,6 +1116,9 @@ impl ProfileSolver {
                     for &h in hs {
                         if let Source::Constraint { a, b, t } = self.sources[h] {
                             sum += constraint_value(a, b, t);
+                        }
+                        if let Some(delta) = ws.offset_values.get(self.offset_of[h]) {
+                            sum += *delta;
                         }
                     }
                     sum / hs.len().max(1) as f64
@@ -1114,6 +1202,8 @@ pub struct FrameWorkspace {
     positions: Vec<DVec3>,
     vertex_gradients: Vec<DMat3>,
     face_gradients: Vec<DMat3>,
+    /// F·δ per offset corner, from the last harmonic step.
+    offset_values: Vec<DVec3>,
     stats: FrameStats,
     harmonic_done: bool,
 }

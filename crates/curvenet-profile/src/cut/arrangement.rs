@@ -1,8 +1,11 @@
-//! The arrangement of one input face: its boundary split at the cut vertices plus the curve
-//! pieces inside it, rebuilt into cut faces by sorting halfedges around every node.
+//! The arrangement of one input face: its boundary split at the curve points on its edges plus
+//! the curve pieces inside it, rebuilt into cut faces by sorting halfedges around every node.
+//! A piece along one of the face's edges is no new halfedge: the boundary stretch it covers is
+//! marked as curve, on the side the face lies on.
 
-use super::{Crossing, CutError, End, FaceGeom, Piece, SampleBinding};
-use crate::solve::Corner;
+use super::corners::{Key, Proto, Value};
+use super::geom::{edge_key, FaceGeom, Frame};
+use super::{Crossing, CutError, End, Piece, Points, SurfaceLocation};
 use glam::{DVec2, DVec3};
 use std::collections::HashMap;
 use std::f64::consts::TAU;
@@ -12,31 +15,20 @@ pub(super) struct FaceInput<'a> {
     pub face: usize,
     pub geom: &'a FaceGeom,
     pub pieces: &'a [Piece],
-    pub on_edge: &'a HashMap<(usize, usize), Vec<usize>>,
+    pub points: &'a Points,
     pub crossings: &'a [Crossing],
-    pub samples: &'a [SampleBinding],
-    pub group: &'a [usize],
     pub eps: f64,
 }
 
 /// The cut faces of one input face, and the samples of removed islands.
 pub(super) struct FaceOutput {
-    pub faces: Vec<Vec<Corner>>,
+    pub faces: Vec<Vec<Proto>>,
     pub island_samples: Vec<usize>,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-enum Key {
-    Vertex(u32),
-    Crossing(usize),
-    /// A sample node, named by its knot group.
-    Sample(usize),
 }
 
 #[derive(Clone, Copy, Debug)]
 struct Node {
     key: Key,
-    p2: DVec2,
     p3: DVec3,
 }
 
@@ -44,12 +36,12 @@ struct Node {
 enum Kind {
     Boundary,
     /// A curve halfedge: the ends at its origin and destination, the side of the curve its face
-    /// lies on (0 left, 1 right), and its twin.
+    /// lies on (0 left, 1 right), and its twin (none for a stretch of the face's boundary).
     Curve {
         origin: End,
         dest: End,
         side: u32,
-        twin: usize,
+        twin: Option<usize>,
     },
 }
 
@@ -89,39 +81,38 @@ impl Graph<'_> {
             .ok_or(self.err("node out of range"))
     }
 
-    fn add(&mut self, key: Key, p3: DVec3, frame: &super::Frame) -> usize {
+    fn add(&mut self, key: Key, p3: DVec3) -> usize {
         if let Some(&i) = self.index.get(&key) {
             return i;
         }
         let i = self.nodes.len();
-        self.nodes.push(Node {
-            key,
-            p2: frame.to2(p3),
-            p3,
-        });
+        self.nodes.push(Node { key, p3 });
         self.index.insert(key, i);
         i
     }
 
-    /// The node of a piece's end (crossings must already be on the boundary).
-    fn end_node(&mut self, end: End, frame: &super::Frame) -> Result<usize, CutError> {
-        match end {
-            End::Crossing(c) => self
-                .index
-                .get(&Key::Crossing(c))
-                .copied()
-                .ok_or(self.err("a curve piece ends at a crossing not on the face's boundary")),
-            End::Sample(k) => {
-                let g = self.input.group.get(k).copied().unwrap_or(k);
-                let p = self
-                    .input
-                    .samples
-                    .get(g)
-                    .map(|s| s.surface)
-                    .ok_or(self.err("sample out of range"))?;
-                Ok(self.add(Key::Sample(g), p, frame))
-            }
-        }
+    /// The node key of a curve point.
+    fn key_of(&self, id: usize) -> Result<(Key, DVec3), CutError> {
+        let p = self
+            .input
+            .points
+            .get(id)
+            .ok_or(self.err("curve point out of range"))?;
+        Ok(match p.location {
+            SurfaceLocation::Vertex(v) => (Key::Vertex(v), p.position),
+            _ => (Key::Point(id), p.position),
+        })
+    }
+
+    /// The node of a piece's end (points on the boundary are already there).
+    fn end_node(&mut self, end: End) -> Result<usize, CutError> {
+        let id = self
+            .input
+            .points
+            .of_end(end)
+            .ok_or(self.err("a curve end without a point"))?;
+        let (key, p3) = self.key_of(id)?;
+        Ok(self.add(key, p3))
     }
 
     fn end_sample(end: End) -> Option<usize> {
@@ -131,22 +122,24 @@ impl Graph<'_> {
         }
     }
 
-    /// The corner for an end of a curve halfedge, on `side`.
-    fn curve_corner(&self, end: End, side: u32, p3: DVec3) -> Result<Corner, CutError> {
+    /// The value at an end of a curve halfedge, on `side`.
+    fn value(&self, end: End, side: u32) -> Result<Value, CutError> {
         match end {
-            End::Sample(k) => Ok(Corner::sample(2 * k as u32 + side, p3)),
+            End::Sample(k) => {
+                let c = 2 * k as u32 + side;
+                Ok(Value { a: c, b: c, t: 0.0 })
+            }
             End::Crossing(c) => {
                 let x = self
                     .input
                     .crossings
                     .get(c)
                     .ok_or(self.err("crossing out of range"))?;
-                Ok(Corner::crossing(
-                    2 * x.a as u32 + side,
-                    2 * x.b as u32 + side,
-                    x.t,
-                    p3,
-                ))
+                Ok(Value {
+                    a: 2 * x.a as u32 + side,
+                    b: 2 * x.b as u32 + side,
+                    t: x.t,
+                })
             }
         }
     }
@@ -197,14 +190,6 @@ fn segment_distance(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> f64 {
 /// Rebuilds one touched face into cut faces.
 pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
     let geom = input.geom;
-    let frame = geom.cuttable(
-        input.face,
-        input
-            .pieces
-            .iter()
-            .find_map(|p| Graph::end_sample(p.from).or(Graph::end_sample(p.to)))
-            .unwrap_or(0),
-    )?;
     let eps = input.eps;
     let mut g = Graph {
         input,
@@ -212,46 +197,50 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
         index: HashMap::new(),
     };
 
-    // The boundary ring, counter-clockwise, split at the crossings.
+    // The boundary ring, counter-clockwise, split at the curve points on its edges.
     let mut ring = Vec::new();
     for k in 0..geom.len() {
-        let (u, _) = geom.edge_verts(k);
+        let (u, v) = geom.edge_verts(k);
         let pu = geom
             .p3
             .get(k)
             .copied()
             .ok_or(g.err("vertex out of range"))?;
-        ring.push(g.add(Key::Vertex(u), pu, &frame));
-        let Some(ids) = input.on_edge.get(&(input.face, k)) else {
+        ring.push(g.add(Key::Vertex(u), pu));
+        let key = edge_key(u, v);
+        let Some(ids) = input.points.by_edge.get(&key) else {
             continue;
         };
         let mut along = Vec::with_capacity(ids.len());
-        for &c in ids {
-            let x = input
-                .crossings
-                .get(c)
-                .ok_or(g.err("crossing out of range"))?;
-            let mu = if x.edge[0] == u { x.s } else { 1.0 - x.s };
-            along.push((mu, c, *x));
+        for &id in ids {
+            let p = input
+                .points
+                .get(id)
+                .ok_or(g.err("curve point out of range"))?;
+            let SurfaceLocation::Edge { s, .. } = p.location else {
+                return Err(g.err("an edge point not on an edge"));
+            };
+            let mu = if key.0 == u { s } else { 1.0 - s };
+            along.push((mu, id, p.position));
         }
         along.sort_by(|p, q| p.0.total_cmp(&q.0));
         for pair in along.windows(2) {
             if let [(_, _, x), (_, _, y)] = pair {
-                if (x.position - y.position).length() <= eps {
-                    return Err(
-                        g.unsupported("two curve crossings of one mesh edge coincide", Some(y.a))
-                    );
+                if (*x - *y).length() <= eps {
+                    return Err(g.unsupported("two curve points on one mesh edge coincide", None));
                 }
             }
         }
-        for (_, c, x) in along {
-            ring.push(g.add(Key::Crossing(c), x.position, &frame));
+        for (_, id, p) in along {
+            ring.push(g.add(Key::Point(id), p));
         }
     }
     let boundary_nodes = g.nodes.len();
     let mut halves: Vec<Half> = Vec::new();
+    let mut ring_half: HashMap<(usize, usize), usize> = HashMap::new();
     for (i, &from) in ring.iter().enumerate() {
         let to = ring.get((i + 1) % ring.len()).copied().unwrap_or(from);
+        ring_half.insert((from, to), halves.len());
         halves.push(Half {
             from,
             to,
@@ -259,20 +248,72 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
         });
     }
 
-    // Curve pieces, then islands.
+    // Pieces along the boundary mark it; the rest are the face's inner curve pieces.
     let mut segs: Vec<(usize, usize, Piece)> = Vec::new();
     for piece in input.pieces {
-        let from = g.end_node(piece.from, &frame)?;
-        let to = g.end_node(piece.to, &frame)?;
-        let (a, b) = (g.node(from)?, g.node(to)?);
-        if from == to || (a.p2 - b.p2).length() <= eps {
+        let from = g.end_node(piece.from)?;
+        let to = g.end_node(piece.to)?;
+        let sample = Graph::end_sample(piece.from).or(Graph::end_sample(piece.to));
+        if from == to {
+            return Err(g.unsupported("a curve piece shorter than the snapping tolerance", sample));
+        }
+        if piece.along {
+            let (h, kind) = if let Some(&h) = ring_half.get(&(from, to)) {
+                let kind = Kind::Curve {
+                    origin: piece.from,
+                    dest: piece.to,
+                    side: 0,
+                    twin: None,
+                };
+                (h, kind)
+            } else if let Some(&h) = ring_half.get(&(to, from)) {
+                let kind = Kind::Curve {
+                    origin: piece.to,
+                    dest: piece.from,
+                    side: 1,
+                    twin: None,
+                };
+                (h, kind)
+            } else {
+                return Err(g.unsupported(
+                    "two curves cross or touch away from a shared knot (on a mesh edge)",
+                    sample,
+                ));
+            };
+            let half = halves.get_mut(h).ok_or(g.err("halfedge out of range"))?;
+            if matches!(half.kind, Kind::Curve { .. }) {
+                return Err(g.unsupported("two curve pieces overlap (on a mesh edge)", sample));
+            }
+            half.kind = kind;
+            continue;
+        }
+        segs.push((from, to, *piece));
+    }
+    if segs.is_empty() {
+        // Nothing inside: the face is its own ring, no plane needed.
+        return Ok(FaceOutput {
+            // The ring's halfedges come first, in order.
+            faces: vec![corners(&g, &halves, &(0..ring.len()).collect::<Vec<_>>())?],
+            island_samples: Vec::new(),
+        });
+    }
+    let sample = segs
+        .iter()
+        .find_map(|(_, _, p)| Graph::end_sample(p.from).or(Graph::end_sample(p.to)))
+        .unwrap_or(0);
+    let frame = geom.cuttable(input.face, sample)?;
+    let p2: Vec<DVec2> = g.nodes.iter().map(|n| frame.to2(n.p3)).collect();
+    let at2 = |i: usize| p2.get(i).copied().ok_or(g.err("node out of range"));
+    for &(from, to, piece) in &segs {
+        if (at2(from)? - at2(to)?).length() <= eps {
             return Err(g.unsupported(
                 "a curve piece shorter than the snapping tolerance",
                 Graph::end_sample(piece.from).or(Graph::end_sample(piece.to)),
             ));
         }
-        segs.push((from, to, *piece));
     }
+
+    // Islands: inner pieces connected to no boundary node.
     let mut parent: Vec<usize> = (0..g.nodes.len()).collect();
     for &(a, b, _) in &segs {
         let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
@@ -299,38 +340,17 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
         }
     }
 
-    // Curves may only meet at shared nodes, and never overlap.
+    // Inner pieces may only meet at shared nodes.
     for (i, &(a, b, p)) in kept.iter().enumerate() {
-        let (na, nb) = (g.node(a)?, g.node(b)?);
         for &(c, d, _) in kept.iter().skip(i + 1) {
-            let (nc, nd) = (g.node(c)?, g.node(d)?);
             let shared = [a, b].iter().filter(|x| **x == c || **x == d).count();
             let sample = Graph::end_sample(p.from).or(Graph::end_sample(p.to));
-            if shared == 0 {
-                if segment_distance(na.p2, nb.p2, nc.p2, nd.p2) <= eps {
-                    return Err(
-                        g.unsupported("two curves cross or touch away from a shared knot", sample)
-                    );
-                }
-                continue;
+            if shared == 0 && segment_distance(at2(a)?, at2(b)?, at2(c)?, at2(d)?) <= eps {
+                return Err(
+                    g.unsupported("two curves cross or touch away from a shared knot", sample)
+                );
             }
             if shared == 2 {
-                return Err(g.unsupported("two curve pieces overlap", sample));
-            }
-            let (s, x, y) = if a == c {
-                (na, nb, nd)
-            } else if a == d {
-                (na, nb, nc)
-            } else if b == c {
-                (nb, na, nd)
-            } else {
-                (nb, na, nc)
-            };
-            let (u, v) = (
-                (x.p2 - s.p2).normalize_or_zero(),
-                (y.p2 - s.p2).normalize_or_zero(),
-            );
-            if u.perp_dot(v).abs() <= 1e-9 && u.dot(v) > 0.0 {
                 return Err(g.unsupported("two curve pieces overlap", sample));
             }
         }
@@ -344,7 +364,7 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
                 origin: piece.from,
                 dest: piece.to,
                 side: 0,
-                twin: i + 1,
+                twin: Some(i + 1),
             },
         });
         halves.push(Half {
@@ -354,28 +374,41 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
                 origin: piece.to,
                 dest: piece.from,
                 side: 1,
-                twin: i,
+                twin: Some(i),
             },
         });
     }
 
-    // Outgoing halfedges per node with their angles; next = first clockwise from the way back.
+    // Outgoing halfedges per node with their angles; two leaving in one direction overlap.
     let mut outgoing: Vec<Vec<(usize, f64)>> = vec![Vec::new(); g.nodes.len()];
     for (h, half) in halves.iter().enumerate() {
-        let (a, b) = (g.node(half.from)?, g.node(half.to)?);
-        let d = b.p2 - a.p2;
+        let d = at2(half.to)? - at2(half.from)?;
         outgoing
             .get_mut(half.from)
             .ok_or(g.err("node out of range"))?
             .push((h, d.y.atan2(d.x)));
     }
+    for list in &mut outgoing {
+        list.sort_by(|p, q| p.1.total_cmp(&q.1));
+        let m = list.len();
+        for j in 0..m {
+            let (Some(p), Some(q)) = (list.get(j), list.get((j + 1) % m)) else {
+                continue;
+            };
+            if m > 1 && (q.1 - p.1).rem_euclid(TAU) <= 1e-9 {
+                return Err(
+                    g.unsupported("a curve piece overlaps a face edge or another piece", None)
+                );
+            }
+        }
+    }
+    // next = first clockwise from the way back.
     let mut next = vec![usize::MAX; halves.len()];
     for (h, half) in halves.iter().enumerate() {
-        let (a, b) = (g.node(half.from)?, g.node(half.to)?);
-        let back = a.p2 - b.p2;
+        let back = at2(half.from)? - at2(half.to)?;
         let reference = back.y.atan2(back.x);
         let twin = match half.kind {
-            Kind::Curve { twin, .. } => Some(twin),
+            Kind::Curve { twin, .. } => twin,
             Kind::Boundary => None,
         };
         let mut best: Option<(usize, f64)> = None;
@@ -415,48 +448,22 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
                 break;
             }
         }
-        let mut corners = Vec::with_capacity(cycle.len());
-        let mut area = 0.0;
-        for (i, &h) in cycle.iter().enumerate() {
-            let half = halves.get(h).ok_or(g.err("halfedge out of range"))?;
-            let prev_index = cycle
-                .get((i + cycle.len() - 1) % cycle.len())
-                .copied()
-                .unwrap_or(h);
-            let prev = halves
-                .get(prev_index)
-                .ok_or(g.err("halfedge out of range"))?;
-            let node = g.node(half.from)?;
-            let to = g.node(half.to)?;
-            area += 0.5 * node.p2.perp_dot(to.p2);
-            let corner = match (half.kind, prev.kind) {
-                (Kind::Curve { origin, side, .. }, _) => g.curve_corner(origin, side, node.p3)?,
-                (Kind::Boundary, Kind::Curve { dest, side, .. }) => {
-                    g.curve_corner(dest, side, node.p3)?
-                }
-                (Kind::Boundary, Kind::Boundary) => match node.key {
-                    Key::Vertex(v) => Corner::vertex(v, node.p3),
-                    _ => return Err(g.err("a cut vertex without a curve")),
-                },
-            };
-            corners.push(corner);
-        }
-        if corners.len() < 3 {
+        if cycle.len() < 3 {
             return Err(g.err("a rebuilt face has fewer than three corners"));
+        }
+        let mut area = 0.0;
+        for &h in &cycle {
+            let half = halves.get(h).ok_or(g.err("halfedge out of range"))?;
+            area += 0.5 * at2(half.from)?.perp_dot(at2(half.to)?);
         }
         if area <= eps * eps {
             return Err(g.err("a rebuilt face has no positive area"));
         }
         total_area += area;
-        faces.push(corners);
+        faces.push(corners(&g, &halves, &cycle)?);
     }
     // The cut faces must tile the face.
-    let input_area: f64 = (0..geom.len())
-        .map(|k| {
-            let (a, b) = geom.edge2(k);
-            0.5 * a.perp_dot(b)
-        })
-        .sum();
+    let input_area = area_of(geom, &frame);
     if (total_area - input_area).abs() > 1e-9 * input_area.abs().max(eps * eps) {
         return Err(g.err("the rebuilt faces do not tile the input face"));
     }
@@ -466,4 +473,46 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
         faces,
         island_samples,
     })
+}
+
+fn area_of(geom: &FaceGeom, frame: &Frame) -> f64 {
+    let m = geom.len();
+    (0..m)
+        .map(|k| {
+            let a = frame.to2(geom.p3.get(k).copied().unwrap_or_default());
+            let b = frame.to2(geom.p3.get((k + 1) % m).copied().unwrap_or_default());
+            0.5 * a.perp_dot(b)
+        })
+        .sum()
+}
+
+/// The corners of one cycle of halfedges.
+fn corners(g: &Graph<'_>, halves: &[Half], cycle: &[usize]) -> Result<Vec<Proto>, CutError> {
+    let mut out = Vec::with_capacity(cycle.len());
+    let m = cycle.len();
+    for (i, &h) in cycle.iter().enumerate() {
+        let half = halves.get(h).ok_or(g.err("halfedge out of range"))?;
+        let prev_index = cycle.get((i + m - 1) % m).copied().unwrap_or(h);
+        let prev = halves
+            .get(prev_index)
+            .ok_or(g.err("halfedge out of range"))?;
+        let node = g.node(half.from)?;
+        let leave = match half.kind {
+            Kind::Curve { origin, side, .. } => Some(g.value(origin, side)?),
+            Kind::Boundary => None,
+        };
+        let arrive = match prev.kind {
+            Kind::Curve { dest, side, .. } => Some(g.value(dest, side)?),
+            Kind::Boundary => None,
+        };
+        out.push(Proto {
+            key: node.key,
+            prev: g.node(prev.from)?.key,
+            next: g.node(half.to)?.key,
+            leave,
+            arrive,
+            rest: node.p3,
+        });
+    }
+    Ok(out)
 }

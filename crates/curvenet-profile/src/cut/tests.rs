@@ -1,8 +1,10 @@
 use super::*;
 use crate::sampling::{CurveSamples, Sample, Sampling};
-use crate::solve::{CornerSource, ProfileSolver, SolveOptions};
+use crate::solve::{Corner, CornerSource, ProfileSolver, SolveOptions};
 use glam::{DMat3, DVec2, DVec3, Vec3};
 use std::collections::HashSet;
+
+mod aligned;
 
 const N: usize = 8;
 
@@ -185,8 +187,15 @@ fn diagonal(mesh: &PolyMesh) -> f64 {
     f64::from(mesh.bounds().diagonal())
 }
 
-/// Tiling, positivity, validity and both sides of every segment.
+/// Tiling, positivity, validity, corner locations, sources and offsets, and both sides of every
+/// segment.
 fn check_binding(what: &str, mesh: &PolyMesh, sampling: &Sampling, b: &Binding) {
+    check_cut(what, mesh, sampling, b);
+    check_sides(what, sampling, b);
+}
+
+/// All of [`check_binding`] but the two sides (a curve on the mesh boundary has one).
+fn check_cut(what: &str, mesh: &PolyMesh, sampling: &Sampling, b: &Binding) {
     let cut = &b.cut;
     cut.validate().unwrap();
     assert_eq!(cut.num_faces(), b.face_origin.len(), "{what}");
@@ -227,7 +236,54 @@ fn check_binding(what: &str, mesh: &PolyMesh, sampling: &Sampling, b: &Binding) 
         "{what}"
     );
 
-    // Both sides of every segment, and of every crossing.
+    // Every corner is where its location says, and carries its offset from its chord.
+    let d = diagonal(mesh);
+    assert_eq!(b.corner_locations.len(), cut.corners.len(), "{what}");
+    let rest = b.rest_targets();
+    let mut vertex_kinds: std::collections::HashMap<u32, (bool, bool)> = Default::default();
+    for (c, loc) in cut.corners.iter().zip(&b.corner_locations) {
+        let at = loc.position(&points).unwrap();
+        assert!(
+            (at - c.rest).length() <= 1e-9 * d,
+            "{what}: corner {c:?} is not at its location {loc:?} ({at})"
+        );
+        match c.source {
+            CornerSource::Vertex(v) => {
+                assert_eq!(*loc, SurfaceLocation::Vertex(v), "{what}");
+                vertex_kinds.entry(v).or_default().0 = true;
+            }
+            CornerSource::Constraint { a, b: bb, t } => {
+                let chord = rest[a as usize].lerp(rest[bb as usize], t);
+                assert!(
+                    (c.rest - chord - c.offset).length() <= 1e-12 * d.max(1.0),
+                    "{what}: corner {c:?}: offset does not reach its rest position"
+                );
+                if let SurfaceLocation::Vertex(v) = *loc {
+                    assert_eq!(c.on_vertex, Some(v), "{what}: {c:?}");
+                    vertex_kinds.entry(v).or_default().1 = true;
+                } else {
+                    assert_eq!(c.on_vertex, None, "{what}: {c:?}");
+                }
+            }
+        }
+    }
+    // The curvenet wins at a vertex it passes: no vertex has corners of both kinds.
+    for (v, (plain, on_curve)) in vertex_kinds {
+        assert!(
+            !(plain && on_curve),
+            "{what}: vertex {v} has both kinds of corner"
+        );
+    }
+    for s in &b.samples {
+        assert!(s.offset.length() <= 1e-6 * diagonal(mesh), "{what}");
+        let at = s.location.position(&points).unwrap();
+        assert!((at - s.surface).length() <= 1e-9 * d, "{what}: {s:?}");
+    }
+}
+
+/// Both sides of every segment, and of every crossing, are read by some corner.
+fn check_sides(what: &str, sampling: &Sampling, b: &Binding) {
+    let cut = &b.cut;
     let mut pairs: HashSet<(u32, u32)> = HashSet::new();
     let mut crossing_sides: HashSet<(u32, u32, u64)> = HashSet::new();
     for c in &cut.corners {
@@ -262,9 +318,6 @@ fn check_binding(what: &str, mesh: &PolyMesh, sampling: &Sampling, b: &Binding) 
             );
         }
         assert!(x.t > 0.0 && x.t < 1.0);
-    }
-    for s in &b.samples {
-        assert!(s.offset.length() <= 1e-6 * diagonal(mesh), "{what}");
     }
 }
 
@@ -308,8 +361,11 @@ fn every_case_binds_tiles_and_solves_on_every_mesh() {
             let (s, pos) = sampling(&curves);
             let b = bind(&mesh, &s, &pos, &BindOptions::default())
                 .unwrap_or_else(|e| panic!("{what}: {e}"));
-            assert!(!b.crossings.is_empty(), "{what}: nothing was cut");
-            assert!(b.cut.num_faces() > mesh.num_faces(), "{what}");
+            assert!(!b.crossings.is_empty(), "{what}: nothing was crossed");
+            assert!(
+                b.cut.num_faces() > mesh.num_faces(),
+                "{what}: nothing was cut"
+            );
             assert!(b.samples.iter().all(|s| !s.island), "{what}");
             check_binding(&what, &mesh, &s, &b);
             check_solver(&what, &mesh, &b);
@@ -416,25 +472,9 @@ fn unsupported(mesh: &PolyMesh, curves: &[Poly]) -> &'static str {
 }
 
 #[test]
-fn unsupported_configurations_are_refused() {
+fn ill_posed_configurations_are_refused() {
     let mesh = grid(N, Kind::Quads);
-    // Along an existing edge (y = 0.5 is a grid line).
-    let what = unsupported(
-        &mesh,
-        &[(line(p(0.1, 0.5), p(0.9, 0.5), 9), false, None, None)],
-    );
-    assert!(what.contains("edge"), "{what}");
-    // Through a vertex: the chord (0.38, 0.42)–(0.62, 0.58) passes (0.5, 0.5).
-    let pts = vec![p(0.2, 0.3), p(0.38, 0.42), p(0.62, 0.58), p(0.8, 0.7)];
-    let what = unsupported(&mesh, &[(pts, false, None, None)]);
-    assert!(what.contains("vertex"), "{what}");
-    // A sample on a vertex.
-    let what = unsupported(
-        &mesh,
-        &[(line(p(0.5, 0.5), p(0.9, 0.61), 5), false, None, None)],
-    );
-    assert!(what.contains("vertex"), "{what}");
-    // Two curves crossing without a shared knot.
+    // Two curves crossing without a shared knot, inside faces...
     let what = unsupported(
         &mesh,
         &[
@@ -448,6 +488,43 @@ fn unsupported_configurations_are_refused() {
         ],
     );
     assert!(what.contains("cross"), "{what}");
+    // ...at a mesh vertex, (0.5, 0.5)...
+    let what = unsupported(
+        &mesh,
+        &[
+            (line(p(0.2, 0.2), p(0.8, 0.8), 7), false, None, None),
+            (line(p(0.2, 0.8), p(0.8, 0.2), 7), false, None, None),
+        ],
+    );
+    assert!(what.contains("vertex"), "{what}");
+    // ...or running along one grid line over a shared stretch.
+    let what = unsupported(
+        &mesh,
+        &[
+            (line(p(0.1, 0.5), p(0.6, 0.5), 11), false, None, None),
+            (line(p(0.4, 0.5), p(0.9, 0.5), 11), false, None, None),
+        ],
+    );
+    assert!(what.contains("vertex") || what.contains("edge"), "{what}");
+    // A curve inside a non-convex face: an L-shaped hexagon in a 2 × 2 grid's corner.
+    let points: Vec<Vec3> = [
+        (0.0, 0.0),
+        (2.0, 0.0),
+        (2.0, 1.0),
+        (1.0, 1.0),
+        (1.0, 2.0),
+        (0.0, 2.0),
+        (2.0, 2.0),
+    ]
+    .iter()
+    .map(|&(x, y)| Vec3::new(x, y, 0.0))
+    .collect();
+    let l_mesh = PolyMesh::new(points, &[6, 4], &[0, 1, 2, 3, 4, 5, 3, 2, 6, 4]).unwrap();
+    let what = unsupported(
+        &l_mesh,
+        &[(line(p(0.3, 1.7), p(1.7, 0.3), 6), false, None, None)],
+    );
+    assert!(what.contains("non-convex"), "{what}");
 }
 
 #[test]

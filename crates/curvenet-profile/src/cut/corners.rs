@@ -1,0 +1,191 @@
+//! From rebuilt faces to the solver's corners: each corner's source, its offset from its
+//! constraints' chord, and its location on the input mesh.
+//!
+//! A corner at a curve point takes the value of the curve halfedge that bounds its cut face's
+//! wedge there on the clockwise side (the halfedge leaving the node; failing that, the one
+//! arriving). A face that touches the curve only at that node — a face around a mesh vertex the
+//! curve passes, or beside an edge point the curve reaches from the other face — has neither in
+//! its own cycle; it lies in the same sector around the node as its neighbours, so its value is
+//! found by walking clockwise around the node from face to face across shared edges to the first
+//! curve halfedge (or counter-clockwise, where the clockwise walk meets the mesh boundary).
+
+use super::geom::{FaceGeom, Topology};
+use super::{CutError, Points, SampleBinding, SurfaceLocation};
+use crate::solve::{Corner, CutMesh};
+use glam::DVec3;
+use std::collections::HashMap;
+
+/// A node of the cut mesh: an input vertex (on the curvenet or not) or a curve point elsewhere.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(super) enum Key {
+    Vertex(u32),
+    Point(usize),
+}
+
+/// A constrained value: (1 − t)·φ_a + t·φ_b.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Value {
+    pub a: u32,
+    pub b: u32,
+    pub t: f64,
+}
+
+/// A corner of a rebuilt face before its source is settled: its node, the nodes before and
+/// after it around the face, and the values of the curve halfedges leaving and arriving.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Proto {
+    pub key: Key,
+    pub prev: Key,
+    pub next: Key,
+    pub leave: Option<Value>,
+    pub arrive: Option<Value>,
+    pub rest: DVec3,
+}
+
+/// The corners of a face no curve touches.
+pub(super) fn untouched(face: &FaceGeom) -> Vec<Proto> {
+    let m = face.len();
+    (0..m)
+        .map(|k| {
+            let at = |i: usize| Key::Vertex(face.verts.get(i % m).copied().unwrap_or(0));
+            Proto {
+                key: at(k),
+                prev: at(k + m - 1),
+                next: at(k + 1),
+                leave: None,
+                arrive: None,
+                rest: face.p3.get(k).copied().unwrap_or(DVec3::ZERO),
+            }
+        })
+        .collect()
+}
+
+/// Settles every corner and assembles the cut mesh, the face origins and the corner locations.
+pub(super) fn resolve(
+    faces: Vec<(usize, Vec<Proto>)>,
+    topo: &Topology,
+    points: &Points,
+    samples: &[SampleBinding],
+    n_samples: usize,
+) -> Result<(CutMesh, Vec<usize>, Vec<SurfaceLocation>), CutError> {
+    let mut protos = Vec::new();
+    let mut origin_of = Vec::new();
+    let mut face_origin = Vec::with_capacity(faces.len());
+    let mut sizes = Vec::with_capacity(faces.len());
+    for (f, list) in faces {
+        face_origin.push(f);
+        sizes.push(list.len());
+        origin_of.extend(std::iter::repeat_n(f, list.len()));
+        protos.extend(list);
+    }
+    let mut by_in: HashMap<(Key, Key), usize> = HashMap::with_capacity(protos.len());
+    let mut by_out: HashMap<(Key, Key), usize> = HashMap::with_capacity(protos.len());
+    for (i, p) in protos.iter().enumerate() {
+        by_in.insert((p.prev, p.key), i);
+        by_out.insert((p.key, p.next), i);
+    }
+    let on_curve = |key: Key| match key {
+        Key::Vertex(v) => points.by_vertex.contains_key(&v),
+        Key::Point(_) => true,
+    };
+    let n = protos.len();
+    // Clockwise: the neighbour across the edge this corner leaves by.
+    let clockwise = |i: usize| -> Option<Value> {
+        let mut c = i;
+        for _ in 0..n {
+            let p = protos.get(c)?;
+            let j = *by_in.get(&(p.next, p.key))?;
+            if j == i {
+                return None;
+            }
+            let q = protos.get(j)?;
+            if q.leave.is_some() {
+                return q.leave;
+            }
+            c = j;
+        }
+        None
+    };
+    let counter_clockwise = |i: usize| -> Option<Value> {
+        let mut c = i;
+        for _ in 0..n {
+            let p = protos.get(c)?;
+            let j = *by_out.get(&(p.key, p.prev))?;
+            if j == i {
+                return None;
+            }
+            let q = protos.get(j)?;
+            if q.arrive.is_some() {
+                return q.arrive;
+            }
+            c = j;
+        }
+        None
+    };
+    let rest_target = |c: u32| {
+        samples
+            .get(c as usize / 2)
+            .map_or(DVec3::ZERO, |s| s.surface)
+    };
+
+    let mut cut = CutMesh::new(topo.points.clone(), 2 * n_samples);
+    let mut locations = Vec::with_capacity(n);
+    let mut i = 0usize;
+    for (face, &size) in sizes.iter().enumerate() {
+        let mut corners = Vec::with_capacity(size);
+        for _ in 0..size {
+            let p = protos.get(i).ok_or(CutError::Arrangement {
+                face,
+                what: "corner out of range",
+            })?;
+            let origin = origin_of.get(i).copied().unwrap_or(0);
+            let value = if on_curve(p.key) {
+                let v = p
+                    .leave
+                    .or(p.arrive)
+                    .or_else(|| clockwise(i))
+                    .or_else(|| counter_clockwise(i))
+                    .ok_or(CutError::Arrangement {
+                        face: origin,
+                        what: "a corner on the curvenet with no curve beside it",
+                    })?;
+                Some(v)
+            } else {
+                None
+            };
+            let corner = match (value, p.key) {
+                (None, Key::Vertex(v)) => Corner::vertex(v, p.rest),
+                (None, Key::Point(_)) => {
+                    return Err(CutError::Arrangement {
+                        face: origin,
+                        what: "a curve point without a value",
+                    })
+                }
+                (Some(Value { a, b, t }), key) => {
+                    let chord = rest_target(a).lerp(rest_target(b), t);
+                    let c = Corner::crossing(a, b, t, p.rest).with_offset(p.rest - chord);
+                    match key {
+                        Key::Vertex(v) => c.on_vertex(v),
+                        Key::Point(_) => c,
+                    }
+                }
+            };
+            locations.push(match p.key {
+                Key::Vertex(v) => SurfaceLocation::Vertex(v),
+                Key::Point(id) => {
+                    points
+                        .get(id)
+                        .map(|x| x.location)
+                        .ok_or(CutError::Arrangement {
+                            face: origin,
+                            what: "curve point out of range",
+                        })?
+                }
+            });
+            corners.push(corner);
+            i += 1;
+        }
+        cut.push_face(corners);
+    }
+    Ok((cut, face_origin, locations))
+}

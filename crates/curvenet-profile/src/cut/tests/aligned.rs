@@ -1,0 +1,232 @@
+//! Curves that meet the mesh's own elements: along edges, through vertices, with samples and
+//! knots on them, on the boundary.
+
+use super::*;
+
+/// Cases on the 8 × 8 grids (grid lines at multiples of 1/8): `(name, curves)`.
+fn aligned_cases() -> Vec<Case> {
+    let c = p(0.5, 0.5);
+    // A square along grid lines; its left side x = 3/8 runs through the hexagon row's flat
+    // corners on the mixed mesh, where there is no edge.
+    let corners = [
+        p(0.375, 0.25),
+        p(0.75, 0.25),
+        p(0.75, 0.625),
+        p(0.375, 0.625),
+    ];
+    let square: Vec<DVec3> = (0..4)
+        .flat_map(|k| {
+            let (a, b) = (corners[k], corners[(k + 1) % 4]);
+            (0..6).map(move |j| a.lerp(b, j as f64 / 6.0))
+        })
+        .collect();
+    vec![
+        (
+            "along a grid line, ending inside edges",
+            vec![(line(p(0.1, 0.5), p(0.9, 0.5), 17), false, None, None)],
+        ),
+        (
+            "along a grid line, boundary to boundary",
+            vec![(line(p(0.0, 0.375), p(1.0, 0.375), 17), false, None, None)],
+        ),
+        (
+            "diagonal through grid vertices",
+            vec![(line(p(0.03, 0.03), p(0.97, 0.97), 21), false, None, None)],
+        ),
+        (
+            "samples on edge interiors",
+            vec![(line(p(0.31, 0.125), p(0.47, 0.875), 7), false, None, None)],
+        ),
+        (
+            "closed loop along an edge loop",
+            vec![(square, true, Some(0), Some(0))],
+        ),
+        (
+            "3-valent knot on a vertex, generic arms",
+            vec![
+                (line(c, p(0.093, 0.451), 15), false, Some(100), Some(101)),
+                (line(c, p(0.953, 0.439), 15), false, Some(100), Some(102)),
+                (line(c, p(0.517, 0.933), 15), false, Some(100), Some(103)),
+            ],
+        ),
+        (
+            "3-valent knot on a vertex, arms along grid lines",
+            vec![
+                (line(c, p(0.85, 0.5), 8), false, Some(100), Some(101)),
+                (line(c, p(0.15, 0.5), 8), false, Some(100), Some(102)),
+                (line(c, p(0.5, 0.85), 8), false, Some(100), Some(103)),
+            ],
+        ),
+        (
+            "4-valent knot on a vertex, arms along grid lines",
+            vec![
+                (line(c, p(0.85, 0.5), 8), false, Some(100), Some(101)),
+                (line(c, p(0.5, 0.85), 8), false, Some(100), Some(102)),
+                (line(c, p(0.15, 0.5), 8), false, Some(100), Some(103)),
+                (line(c, p(0.5, 0.15), 8), false, Some(100), Some(104)),
+            ],
+        ),
+        (
+            "curve entering through a vertex, leaving through edges",
+            vec![(
+                vec![p(0.25, 0.25), p(0.3431, 0.3017), p(0.4413, 0.3529)],
+                false,
+                None,
+                None,
+            )],
+        ),
+    ]
+}
+
+/// The vertices (by index) a binding puts on the curvenet.
+fn curve_vertices(b: &Binding) -> Vec<u32> {
+    let mut out: Vec<u32> = b.cut.corners.iter().filter_map(|c| c.on_vertex).collect();
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+#[test]
+fn aligned_cases_bind_tile_and_solve_on_every_mesh() {
+    for kind in [Kind::Quads, Kind::Triangles, Kind::Mixed] {
+        let mesh = grid(N, kind);
+        for (name, curves) in aligned_cases() {
+            let what = format!("{kind:?}, {name}");
+            let (s, pos) = sampling(&curves);
+            let b = bind(&mesh, &s, &pos, &BindOptions::default())
+                .unwrap_or_else(|e| panic!("{what}: {e}"));
+            assert!(b.samples.iter().all(|s| !s.island), "{what}");
+            assert!(
+                b.cut
+                    .corners
+                    .iter()
+                    .any(|c| matches!(c.source, CornerSource::Constraint { .. })),
+                "{what}: nothing was cut"
+            );
+            check_binding(&what, &mesh, &s, &b);
+            check_solver(&what, &mesh, &b);
+            let count = |f: &dyn Fn(&SurfaceLocation) -> bool| {
+                b.samples.iter().filter(|x| f(&x.location)).count()
+            };
+            let vertex = |l: &SurfaceLocation| matches!(l, SurfaceLocation::Vertex(_));
+            let edge = |l: &SurfaceLocation| matches!(l, SurfaceLocation::Edge { .. });
+            let through = b.crossings.iter().filter(|x| vertex(&x.location)).count();
+            eprintln!(
+                "{what}: samples on vertices {}, on edges {}; crossings {} ({through} at vertices); \
+                 curve vertices {}; faces {} -> {}",
+                count(&vertex),
+                count(&edge),
+                b.crossings.len(),
+                curve_vertices(&b).len(),
+                mesh.num_faces(),
+                b.cut.num_faces()
+            );
+        }
+    }
+}
+
+#[test]
+fn a_curve_along_edges_cuts_along_them_and_owns_their_vertices() {
+    let mesh = grid(N, Kind::Quads);
+    let (s, pos) = sampling(&[(line(p(0.1, 0.5), p(0.9, 0.5), 17), false, None, None)]);
+    let b = bind(&mesh, &s, &pos, &BindOptions::default()).unwrap();
+    // Nothing new inside faces: the faces are the input's, their corners re-sourced.
+    assert_eq!(b.cut.num_faces(), mesh.num_faces());
+    // Samples on vertices and on edge interiors, crossings at the vertices between samples.
+    let on_vertex = b
+        .samples
+        .iter()
+        .filter(|x| matches!(x.location, SurfaceLocation::Vertex(_)))
+        .count();
+    let on_edge = b
+        .samples
+        .iter()
+        .filter(|x| matches!(x.location, SurfaceLocation::Edge { .. }))
+        .count();
+    assert!(on_vertex >= 3 && on_edge >= 10, "{on_vertex} {on_edge}");
+    assert!(b
+        .crossings
+        .iter()
+        .all(|x| matches!(x.location, SurfaceLocation::Vertex(_))));
+    assert!(!b.crossings.is_empty());
+    // The grid vertices strictly inside x ∈ (0.1, 0.9) on y = 0.5 are the curve's.
+    let row = 4 * (N + 1);
+    let expected: Vec<u32> = (1..N).map(|i| (row + i) as u32).collect();
+    assert_eq!(curve_vertices(&b), expected);
+    let solver = ProfileSolver::new(&b.cut, &SolveOptions::default()).unwrap();
+    for &v in &expected {
+        assert_eq!(
+            solver.vertex_role(v as usize),
+            Some(crate::solve::VertexRole::Curve)
+        );
+    }
+    // Faces above the line read the left side (N × t = +y for a curve walking +x), below the right.
+    for f in 0..b.cut.num_faces() {
+        let corners = b.cut.face(f).unwrap();
+        let centre: DVec3 = corners.iter().map(|c| c.rest).sum::<DVec3>() / corners.len() as f64;
+        for c in corners {
+            if let CornerSource::Constraint { a, .. } = c.source {
+                let tip = a / 2 == 0 || a / 2 == 16;
+                if !tip {
+                    assert_eq!(a % 2 == 0, centre.y > 0.5, "face {f}: {c:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_curve_through_a_hexagon_flat_corner_splits_it() {
+    // On the mixed mesh's hexagon row (y ∈ [2/8, 3/8]) the line x = 3/8 has no edge: the curve
+    // enters the hexagon at one flat corner (a vertex) and leaves at the other.
+    let mesh = grid(N, Kind::Mixed);
+    let (s, pos) = sampling(&[(line(p(0.375, 0.05), p(0.375, 0.95), 19), false, None, None)]);
+    let b = bind(&mesh, &s, &pos, &BindOptions::default()).unwrap();
+    check_binding("hexagon", &mesh, &s, &b);
+    let hexagons: Vec<usize> = mesh
+        .faces()
+        .enumerate()
+        .filter(|(_, f)| f.len() == 6)
+        .map(|(i, _)| i)
+        .collect();
+    let split: Vec<usize> = hexagons
+        .iter()
+        .copied()
+        .filter(|&h| b.face_origin.iter().filter(|&&o| o == h).count() == 2)
+        .collect();
+    assert_eq!(split.len(), 2, "hexagons split: {split:?}");
+}
+
+#[test]
+fn a_curve_along_the_boundary_binds_one_sided() {
+    for kind in [Kind::Quads, Kind::Triangles, Kind::Mixed] {
+        let mesh = grid(N, kind);
+        let what = format!("{kind:?}, boundary");
+        let (s, pos) = sampling(&[(line(p(0.1, 0.0), p(0.9, 0.0), 17), false, None, None)]);
+        let b = bind(&mesh, &s, &pos, &BindOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        check_cut(&what, &mesh, &s, &b);
+        check_solver(&what, &mesh, &b);
+        // Only the left side (inside the mesh, +y) is read, except at the tips on the edge.
+        for c in &b.cut.corners {
+            if let CornerSource::Constraint { a, .. } = c.source {
+                if a / 2 != 0 && a / 2 != 16 {
+                    assert_eq!(a % 2, 0, "{what}: {c:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_crack_ending_on_an_edge_reads_one_side_beyond_its_tip() {
+    // The tip (0.5, 0.3) lies on the vertical edge x = 4/8; the curve comes from the left.
+    let mesh = grid(N, Kind::Quads);
+    let (s, pos) = sampling(&[(line(p(0.2031, 0.2717), p(0.5, 0.3), 9), false, None, None)]);
+    let b = bind(&mesh, &s, &pos, &BindOptions::default()).unwrap();
+    assert!(matches!(
+        b.samples[8].location,
+        SurfaceLocation::Edge { .. }
+    ));
+    check_binding("crack on an edge", &mesh, &s, &b);
+    check_solver("crack on an edge", &mesh, &b);
+}
