@@ -43,9 +43,10 @@
 //!
 //! With f_c ≡ M and x_c = M x̆_c + t, f_v ≡ M and x_v = M x̆_v + t solve both steps exactly on any
 //! mesh (planar or not) because L_h kills constants and C x̆_c + δ reproduces the rest corners.
-//! The tests hold the solver to that. Under a [`RestPose`] the offsets stay those of the
-//! projection pose (carried by F); a rest pose that bends a stretch between two samples
-//! differently from the projection pose is reproduced only to the change in those offsets.
+//! The tests hold the solver to that. Under a [`RestPose`] the offsets are measured again on the
+//! frame's rest corners, each constraint's rest target read at a corner sitting exactly on it (a
+//! sample corner: a = b, t = 0, no offset); a corner whose constraints no such corner reads keeps
+//! its projection-pose offset.
 //!
 //! **Projection vs rest.** L_h and K come from the corner positions given at build time (the
 //! projection pose). [`ProfileSolver::poisson`] takes an optional [`RestPose`] with the current
@@ -452,8 +453,11 @@ pub struct ProfileSolver {
     rest_moments: Vec<DVec3>,
     roles: Vec<VertexRole>,
     unknown_vertices: Vec<u32>,
-    /// Constrained corners with a non-zero [`Corner::offset`].
+    /// Constrained corners other than plain sample corners.
     offsets: Vec<OffsetCorner>,
+    /// Per constraint, a corner sitting exactly at it (where its rest target is read in another
+    /// rest pose), or `usize::MAX`.
+    representative: Vec<usize>,
     /// Per corner, its index in `offsets`, or `usize::MAX`.
     offset_of: Vec<usize>,
     /// Corners standing on curve vertex v: `curve_corners[curve_starts[v]..curve_starts[v + 1]]`.
@@ -468,9 +472,11 @@ pub struct ProfileSolver {
     stats: BuildStats,
 }
 
-/// A constrained corner whose target is corrected by F·offset.
+/// A constrained corner whose target is corrected by F·offset: one standing off its constraints
+/// (in the projection pose, or possibly in another rest pose).
 #[derive(Clone, Copy, Debug)]
 struct OffsetCorner {
+    corner: usize,
     face: usize,
     /// Its position within the face.
     local: usize,
@@ -612,12 +618,20 @@ impl ProfileSolver {
 
         let mut offsets = Vec::new();
         let mut offset_of = vec![usize::MAX; mesh.corners.len()];
+        let mut representative = vec![usize::MAX; n_c];
         for (face, w) in mesh.face_starts.windows(2).enumerate() {
             for (local, c) in mesh.corners[w[0]..w[1]].iter().enumerate() {
                 if let CornerSource::Constraint { a, b, t } = c.source {
-                    if c.offset != DVec3::ZERO {
+                    let at_sample = a == b && t == 0.0 && c.offset == DVec3::ZERO;
+                    if at_sample {
+                        let slot = &mut representative[a as usize];
+                        if *slot == usize::MAX {
+                            *slot = w[0] + local;
+                        }
+                    } else {
                         offset_of[w[0] + local] = offsets.len();
                         offsets.push(OffsetCorner {
+                            corner: w[0] + local,
                             face,
                             local,
                             a: a as usize,
@@ -781,6 +795,7 @@ impl ProfileSolver {
             roles,
             unknown_vertices,
             offsets,
+            representative,
             offset_of,
             curve_starts,
             curve_corners,
@@ -882,6 +897,7 @@ impl ProfileSolver {
             positions: vec![DVec3::ZERO; self.num_vertices],
             vertex_gradients: vec![DMat3::IDENTITY; self.num_vertices],
             face_gradients: vec![DMat3::IDENTITY; self.num_faces()],
+            offset_gradients: vec![DMat3::IDENTITY; self.offsets.len()],
             offset_values: vec![DVec3::ZERO; self.offsets.len()],
             stats: FrameStats::default(),
             harmonic_done: false,
@@ -895,7 +911,8 @@ impl ProfileSolver {
             && ws.positions.len() == self.num_vertices
             && ws.vertex_gradients.len() == self.num_vertices
             && ws.face_gradients.len() == self.num_faces()
-            && ws.offset_values.len() == self.offsets.len();
+            && ws.offset_values.len() == self.offsets.len()
+            && ws.offset_gradients.len() == self.offsets.len();
         if fits {
             Ok(())
         } else {
@@ -979,8 +996,8 @@ impl ProfileSolver {
             }
             ws.face_gradients[f] = sum * (1.0 / (w[1] - w[0]) as f64);
         }
-        for (slot, o) in ws.offset_values.iter_mut().zip(&self.offsets) {
-            *slot = constraint_value(o.a, o.b, o.t) * o.offset;
+        for (slot, o) in ws.offset_gradients.iter_mut().zip(&self.offsets) {
+            *slot = constraint_value(o.a, o.b, o.t);
         }
         for (v, role) in self.roles.iter().enumerate() {
             ws.vertex_gradients[v] = match *role {
@@ -1084,7 +1101,24 @@ impl ProfileSolver {
                 row[2] += r.z;
             }
         }
-        // −VᵀL_hΔ: each offset corner's F·δ, spread over the unknowns of its face.
+        // Each offset corner's F·δ, δ measured again in another rest pose where its constraints'
+        // rest targets can be read; then −VᵀL_hΔ, spread over the unknowns of its face.
+        let read = |c: usize| {
+            let h = *self.representative.get(c)?;
+            corner_rest.get(h).copied()
+        };
+        for ((slot, o), f) in ws
+            .offset_values
+            .iter_mut()
+            .zip(&self.offsets)
+            .zip(&ws.offset_gradients)
+        {
+            let delta = match (projection, read(o.a), read(o.b)) {
+                (false, Some(ra), Some(rb)) => corner_rest[o.corner] - ra.lerp(rb, o.t),
+                _ => o.offset,
+            };
+            *slot = *f * delta;
+        }
         for (o, delta) in self.offsets.iter().zip(&ws.offset_values) {
             if !self.face_has_unknown[o.face] {
                 continue;
@@ -1202,7 +1236,9 @@ pub struct FrameWorkspace {
     positions: Vec<DVec3>,
     vertex_gradients: Vec<DMat3>,
     face_gradients: Vec<DMat3>,
-    /// F·δ per offset corner, from the last harmonic step.
+    /// The interpolated constraint gradient F of each offset corner, from the last harmonic step.
+    offset_gradients: Vec<DMat3>,
+    /// F·δ per offset corner, from the last Poisson step.
     offset_values: Vec<DVec3>,
     stats: FrameStats,
     harmonic_done: bool,

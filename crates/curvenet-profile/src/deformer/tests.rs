@@ -34,9 +34,9 @@ fn identity_pose_reproduces_the_rest_mesh() {
     }
 }
 
-#[test]
-fn identity_on_a_cylinder() {
-    let mesh = cylinder(24, 12, 1.0, 2.0);
+/// On the tube `cylinder(24, 12, 1, 2)`: an axial line through the middle of a facet and a ring,
+/// crossing at one knot — generic positions, so every crossing corner stands off its chord.
+fn tube_cross() -> Curvenet {
     // An axial line through the middle of a facet and a ring, crossing at one knot.
     let mut b = crate::analysis::fixtures::NetBuilder::default();
     let a = std::f32::consts::TAU * 3.43 / 24.0;
@@ -61,7 +61,13 @@ fn identity_on_a_cylinder() {
         b.curve(prev, p0 + t0 * k, p1 - t1 * k, next);
         prev = next;
     }
-    let cn = b.build();
+    b.build()
+}
+
+#[test]
+fn identity_on_a_cylinder() {
+    let mesh = cylinder(24, 12, 1.0, 2.0);
+    let cn = tube_cross();
     let d = bind(&mesh, &cn);
     let out = run(&d, &cn.points);
     let err = max_distance(&out, &mesh.points) / diagonal(&mesh);
@@ -507,9 +513,8 @@ fn folding_along_an_edge_line_creases_there() {
 /// As the arm example: a ring drawn on an edge loop of a tube (a circle through the loop's
 /// vertices, bulging off its edges between them) and a line along the tube's vertex line meeting
 /// it at a mesh vertex, 4-valent.
-#[test]
-fn a_ring_on_an_edge_loop_of_a_tube_binds_and_keeps_identity() {
-    let mesh = cylinder(24, 12, 1.0, 2.0);
+/// The curvenet of [`a_ring_on_an_edge_loop_of_a_tube_binds_and_keeps_identity`].
+fn tube_edge_loop() -> Curvenet {
     let mut b = crate::analysis::fixtures::NetBuilder::default();
     let at = |angle: f32, z: f32| Vec3::new(angle.cos(), angle.sin(), z);
     let c = b.knot(at(0.0, 1.0));
@@ -531,7 +536,13 @@ fn a_ring_on_an_edge_loop_of_a_tube_binds_and_keeps_identity() {
         b.curve(prev, p0 + t0 * k, p1 - t1 * k, next);
         prev = next;
     }
-    let cn = b.build();
+    b.build()
+}
+
+#[test]
+fn a_ring_on_an_edge_loop_of_a_tube_binds_and_keeps_identity() {
+    let mesh = cylinder(24, 12, 1.0, 2.0);
+    let cn = tube_edge_loop();
     let d = bind(&mesh, &cn);
     // The loop's 24 vertices and the vertex line's between z = 0.45 and 1.6 are the curvenet's.
     let on_curve = (0..d.num_vertices())
@@ -551,4 +562,31 @@ fn a_ring_on_an_edge_loop_of_a_tube_binds_and_keeps_identity() {
     assert_eq!(on_curve, 24 + 6, "{on_curve}");
     assert!(err < 1e-6, "{err:e} D");
     assert!(rigid_err < 1e-4, "{rigid_err:e} D");
+}
+
+/// Layered on a rigidly moved copy of a curved mesh with the curvenet moved alike, `preceding`
+/// is the identity there: the corners off their chords keep their offsets on the incoming
+/// surface.
+#[test]
+fn preceding_identity_on_a_moved_tube() {
+    let mesh = cylinder(24, 12, 1.0, 2.0);
+    let motion = rigid();
+    let incoming = pose_points(&mesh.points, &motion);
+    for (net, cn) in [
+        ("tube cross", tube_cross()),
+        ("edge loop", tube_edge_loop()),
+    ] {
+        let d = bind(&mesh, &cn);
+        let mut out = vec![Vec3::ZERO; d.num_vertices()];
+        d.deform_layered(
+            &pose(&cn, &motion),
+            &incoming,
+            RestMode::Preceding,
+            &mut out,
+        )
+        .unwrap();
+        let err = max_distance(&out, &incoming) / diagonal(&mesh);
+        eprintln!("preceding identity, moved tube, {net}: {err:.3e} D");
+        assert!(err < 1e-6, "{net}: {err:e} D");
+    }
 }

@@ -6,7 +6,8 @@ use glam::DQuat;
 /// rows `row` and `row + 1`. Samples sit on every `stride`-th vertical edge; crossings of the
 /// edges between them interpolate (t = k / stride). Sample s has constraint 2s below the curve
 /// and 2s + 1 above. `wrap` rolls the grid into a cylinder of circumference nx·h around z
-/// (then the crossings of a stride > 1 are off the chord, so only stride 1 is exact there).
+/// (then the crossings of a stride > 1 are off the chord, so only stride 1 is exact there unless
+/// the corners carry their offsets).
 struct CutGrid {
     mesh: CutMesh,
     /// Rest position of each constraint.
@@ -791,4 +792,83 @@ fn the_simd_and_plain_solves_agree_to_the_bit_and_solve_k() {
             );
         }
     }
+}
+
+/// The wrapped grid with samples on every third edge: its crossings stand off their chords, and
+/// only their offsets make the rest pose, a rigid motion and a moved rest pose exact.
+#[test]
+fn corner_offsets_make_crossings_off_the_chord_exact() {
+    let g = cut_grid(12, 6, 2, 3, true);
+    let mut with_offsets = g.mesh.clone();
+    let mut off_chord = 0.0f64;
+    for c in &mut with_offsets.corners {
+        if let CornerSource::Constraint { a, b, t } = c.source {
+            let chord = g.constraint_rest[a as usize].lerp(g.constraint_rest[b as usize], t);
+            c.offset = c.rest - chord;
+            off_chord = off_chord.max(c.offset.length());
+        }
+    }
+    let scale = bbox_diag(&g.mesh.vertex_rest);
+    assert!(
+        off_chord > 1e-2 * scale,
+        "the crossings lie on their chords"
+    );
+    let n = g.constraint_rest.len();
+
+    // Without offsets the identity is off by about the chords' sagitta.
+    let plain = ProfileSolver::new(&g.mesh, &SolveOptions::default()).unwrap();
+    let (got, _) = run(&plain, &identity(n), &g.constraint_rest);
+    let worst = got
+        .iter()
+        .zip(&g.mesh.vertex_rest)
+        .map(|(a, b)| (*a - *b).length())
+        .fold(0.0, f64::max);
+    assert!(worst > 1e-4 * scale, "{worst:e}");
+
+    let solver = ProfileSolver::new(&with_offsets, &SolveOptions::default()).unwrap();
+    let (got, _) = run(&solver, &identity(n), &g.constraint_rest);
+    assert_moved(
+        &solver,
+        &g.mesh,
+        &got,
+        |p| p,
+        1e-12,
+        "identity with offsets",
+    );
+    let r = DMat3::from_quat(DQuat::from_rotation_x(0.7) * DQuat::from_rotation_z(-1.3));
+    let t = DVec3::new(0.5, -2.0, 1.0);
+    let x: Vec<DVec3> = g.constraint_rest.iter().map(|p| r * *p + t).collect();
+    let (got, _) = run(&solver, &vec![r; n], &x);
+    assert_moved(
+        &solver,
+        &g.mesh,
+        &got,
+        |p| r * p + t,
+        1e-12,
+        "rigid with offsets",
+    );
+
+    // A moved rest pose: the offsets are measured again there, not carried from the projection.
+    let corners: Vec<DVec3> = with_offsets
+        .corners
+        .iter()
+        .map(|c| r * c.rest + t)
+        .collect();
+    let vertices: Vec<DVec3> = g.mesh.vertex_rest.iter().map(|p| r * *p + t).collect();
+    let mut ws = solver.workspace().unwrap();
+    let rest = RestPose {
+        corners: &corners,
+        vertices: &vertices,
+    };
+    solver
+        .deform(&identity(n), &x, Some(rest), &mut ws)
+        .unwrap();
+    assert_moved(
+        &solver,
+        &g.mesh,
+        ws.positions(),
+        |p| r * p + t,
+        1e-12,
+        "moved rest pose with offsets",
+    );
 }
