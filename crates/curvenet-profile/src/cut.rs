@@ -36,8 +36,8 @@
 //!    nearest curve halfedge clockwise around the corner's node, even when it lies in another
 //!    face (a face touching the curve at one vertex or edge point only). Where the curvenet
 //!    passes a mesh vertex every corner there is a constraint corner
-//!    ([`Corner::on_vertex`]): the vertex is no unknown and moves with the curve. Each
-//!    constrained corner carries its offset from the chord ([`Corner::offset`]), which the
+//!    ([`Corner::on_vertex`](crate::solve::Corner::on_vertex)): the vertex is no unknown and moves with the curve. Each
+//!    constrained corner carries its offset from the chord ([`Corner::offset`](crate::solve::Corner::offset)), which the
 //!    solver turns into an offset-preserving target, so the rest pose is reproduced exactly on
 //!    curved surfaces too.
 //!
@@ -152,7 +152,7 @@ impl Default for BindOptions {
 pub enum SurfaceLocation {
     /// Exactly at input vertex `0`.
     Vertex(u32),
-    /// On the input edge `edge` (lower vertex index first) at (1 − s)·edge[0] + s·edge[1],
+    /// On the input edge `edge` (lower vertex index first) at (1 − s)·`edge[0]` + s·`edge[1]`,
     /// 0 < s < 1.
     Edge { edge: [u32; 2], s: f64 },
     /// Inside input face `face`: barycentric weights of three of its vertices (its fan triangle).

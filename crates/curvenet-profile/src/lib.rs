@@ -15,8 +15,7 @@
 //!   frames → gradients and offset-preserving targets → harmonic and Poisson steps.
 //!
 //! Not yet: the `preceding` rest pose (the solver takes a per-frame rest pose, nothing feeds it
-//! yet), the evaluator's use of [`deformer::ProfileDeformer`], and the cut cases the binding
-//! still refuses (curves through mesh vertices or along edges).
+//! yet) and the evaluator's use of [`deformer::ProfileDeformer`].
 
 pub mod analysis;
 pub mod cut;

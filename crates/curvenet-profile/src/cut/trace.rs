@@ -4,7 +4,7 @@
 use super::geom::{edge_key, Topology};
 use super::EDGE_PATH_TURN;
 use super::{Crossing, CutError, End, Piece, Point, Points, SampleBinding, SurfaceLocation};
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 /// Where the walk stands: a curve point, its location and position, its chord parameter.
 #[derive(Clone, Copy, Debug)]
@@ -168,25 +168,45 @@ impl Tracer<'_> {
             return Ok(true);
         }
         let theirs = self.faces_of(target.location);
-        let common = self
-            .faces_of(cur.location)
-            .into_iter()
-            .find(|(f, _)| theirs.iter().any(|(g, _)| g == f));
-        let Some((f, _)) = common else {
-            return Ok(false);
-        };
-        self.topo
-            .face(f)
-            .ok_or(CutError::TraceLost { a, b: a, face: f })?
-            .cuttable(f, a)?;
-        if let Some(list) = self.pieces.get_mut(f) {
-            list.push(Piece {
-                from: cur.end,
-                to: target.end,
-                along: false,
+        let mut refusal = None;
+        for (f, _) in self.faces_of(cur.location) {
+            if !theirs.iter().any(|(g, _)| *g == f) {
+                continue;
+            }
+            let geom = self
+                .topo
+                .face(f)
+                .ok_or(CutError::TraceLost { a, b: a, face: f })?;
+            let frame = match geom.cuttable(f, a) {
+                Ok(frame) => frame,
+                Err(e) => {
+                    refusal.get_or_insert(e);
+                    continue;
+                }
+            };
+            // A chord that passes another vertex of the face (a flat corner between two
+            // collinear edges) runs along its boundary there: the walk goes through that vertex.
+            let (s, g) = (frame.to2(cur.position), frame.to2(target.position));
+            let passes = geom.verts.iter().zip(&geom.p2).any(|(&v, &q)| {
+                let at = SurfaceLocation::Vertex(v);
+                at != cur.location && at != target.location && segment_point(s, g, q) <= self.eps
             });
+            if passes {
+                return Ok(false);
+            }
+            if let Some(list) = self.pieces.get_mut(f) {
+                list.push(Piece {
+                    from: cur.end,
+                    to: target.end,
+                    along: false,
+                });
+            }
+            return Ok(true);
         }
-        Ok(true)
+        match refusal {
+            Some(e) => Err(e),
+            None => Ok(false),
+        }
     }
 
     /// The vertex through which two points on edges (or at vertices) sharing no face are joined
@@ -530,4 +550,16 @@ impl Tracer<'_> {
             });
         }
     }
+}
+
+/// The distance from `q` to the segment from `a` to `b`.
+fn segment_point(a: DVec2, b: DVec2, q: DVec2) -> f64 {
+    let e = b - a;
+    let l2 = e.length_squared();
+    let t = if l2 > 0.0 {
+        ((q - a).dot(e) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (q - (a + e * t)).length()
 }

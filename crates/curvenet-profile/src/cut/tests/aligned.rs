@@ -230,3 +230,108 @@ fn a_crack_ending_on_an_edge_reads_one_side_beyond_its_tip() {
     check_binding("crack on an edge", &mesh, &s, &b);
     check_solver("crack on an edge", &mesh, &b);
 }
+
+/// Distance between segments ab and cd in the plane z = 0 (zero where they cross).
+fn leg_distance(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
+    let orient = |p: DVec3, q: DVec3, r: DVec3| (q - p).truncate().perp_dot((r - p).truncate());
+    if orient(a, b, c) * orient(a, b, d) < 0.0 && orient(c, d, a) * orient(c, d, b) < 0.0 {
+        return 0.0;
+    }
+    let point = |q: DVec3, s: DVec3, e: DVec3| {
+        let v = e - s;
+        let t = ((q - s).dot(v) / v.length_squared()).clamp(0.0, 1.0);
+        q.distance(s + v * t)
+    };
+    point(a, c, d)
+        .min(point(b, c, d))
+        .min(point(c, a, b))
+        .min(point(d, a, b))
+}
+
+/// How close a polyline comes to itself: the least distance between two legs that are not
+/// neighbours, and zero where a leg turns straight back onto the previous one.
+fn self_distance(corners: &[DVec3]) -> f64 {
+    let mut least = f64::INFINITY;
+    let legs = corners.len() - 1;
+    for i in 0..legs {
+        for j in i + 2..legs {
+            let d = leg_distance(corners[i], corners[i + 1], corners[j], corners[j + 1]);
+            least = least.min(d);
+        }
+        if i + 2 <= legs {
+            let (u, v) = (corners[i] - corners[i + 1], corners[i + 2] - corners[i + 1]);
+            if u.normalize().dot(v.normalize()) > 1.0 - 1e-12 {
+                least = 0.0;
+            }
+        }
+    }
+    least
+}
+
+/// Random polylines with their corners snapped to grid vertices or grid lines as often as not:
+/// every one that keeps clear of itself binds — tiling, with valid sources and an exact
+/// identity — and every one that crosses or retraces itself is refused as unsupported; there
+/// is no internal failure.
+#[test]
+fn random_snapped_polylines_bind_unless_they_cross_themselves() {
+    let mut rng = crate::laplacian::tests::Lcg(0x5eed_cafe);
+    let (mut bound, mut refused) = (0, 0);
+    for kind in [Kind::Quads, Kind::Triangles, Kind::Mixed] {
+        let mesh = grid(N, kind);
+        for trial in 0..150 {
+            let snap = |x: f64| (x * N as f64).round() / N as f64;
+            let mut corners: Vec<DVec3> = Vec::new();
+            let count = 2 + (rng.next_f64() * 3.0) as usize;
+            for _ in 0..count {
+                let (x, y) = (0.05 + 0.9 * rng.next_f64(), 0.05 + 0.9 * rng.next_f64());
+                let r = rng.next_f64();
+                let q = if r < 0.4 {
+                    p(snap(x), snap(y))
+                } else if r < 0.6 {
+                    p(snap(x), y)
+                } else if r < 0.8 {
+                    p(x, snap(y))
+                } else {
+                    p(x, y)
+                };
+                if corners.last().is_none_or(|l| l.distance(q) > 0.05) {
+                    corners.push(q);
+                }
+            }
+            if corners.len() < 2 {
+                continue;
+            }
+            let clearance = self_distance(&corners);
+            if clearance > 1e-6 && clearance < 1e-3 {
+                continue; // a near miss: either answer is defensible
+            }
+            let mut pts = Vec::new();
+            for w in corners.windows(2) {
+                let n = 2 + (w[0].distance(w[1]) / 0.04) as usize;
+                let seg = line(w[0], w[1], n);
+                pts.extend_from_slice(&seg[..n - 1]);
+            }
+            pts.extend(corners.last().copied());
+            let what = format!("{kind:?}, trial {trial}: {corners:?}");
+            let (s, pos) = sampling(&[(pts, false, None, None)]);
+            match bind(&mesh, &s, &pos, &BindOptions::default()) {
+                Ok(b) => {
+                    assert!(clearance >= 1e-3, "{what}: crosses itself yet binds");
+                    check_binding(&what, &mesh, &s, &b);
+                    check_solver(&what, &mesh, &b);
+                    bound += 1;
+                }
+                Err(CutError::Unsupported { what: why, .. }) => {
+                    assert!(clearance <= 1e-6, "{what}: refused: {why}");
+                    refused += 1;
+                }
+                Err(e) => panic!("{what}: {e}"),
+            }
+        }
+    }
+    eprintln!("random snapped polylines: {bound} bound, {refused} refused (crossing themselves)");
+    assert!(
+        bound > 300 && refused > 10,
+        "{bound} bound, {refused} refused"
+    );
+}
