@@ -1,0 +1,300 @@
+//! The deformer on curves that meet the mesh's own elements: along edges, through vertices,
+//! on an edge loop of a curved tube.
+
+use super::*;
+
+/// A cross centred on the grid vertex (0.5, 0.5) with arms of `arm` along the grid lines.
+fn edge_cross(arm: f32) -> Curvenet {
+    let mut b = crate::analysis::fixtures::NetBuilder::default();
+    let centre = Vec3::new(0.5, 0.5, 0.0);
+    let c = b.knot(centre);
+    for d in [Vec3::X, Vec3::Y, -Vec3::X, -Vec3::Y] {
+        let k = b.knot(centre + d * arm);
+        b.line(c, k);
+    }
+    b.build()
+}
+
+/// A diagonal through grid vertices (along edges on the triangle grid) with a T off it at the
+/// vertex (0.5, 0.5).
+fn diagonal_tee() -> Curvenet {
+    let mut b = crate::analysis::fixtures::NetBuilder::default();
+    let c = b.knot(Vec3::new(0.5, 0.5, 0.0));
+    for q in [
+        Vec3::new(0.2, 0.2, 0.0),
+        Vec3::new(0.8, 0.8, 0.0),
+        Vec3::new(0.8, 0.3, 0.0),
+    ] {
+        let k = b.knot(q);
+        b.line(c, k);
+    }
+    b.build()
+}
+
+#[test]
+fn curves_along_edges_and_through_vertices_keep_identity_and_rigid_motion() {
+    for (name, mesh) in meshes() {
+        for (net, cn) in [
+            ("edge cross", edge_cross(0.3)),
+            ("diagonal tee", diagonal_tee()),
+        ] {
+            let d = bind(&mesh, &cn);
+            let dd = diagonal(&mesh);
+            let on_curve = (0..d.num_vertices())
+                .filter(|&v| d.solver().vertex_role(v) == Some(crate::solve::VertexRole::Curve))
+                .count();
+            assert!(
+                on_curve >= 10,
+                "{name} {net}: {on_curve} vertices on the curvenet"
+            );
+            let err = max_distance(&run(&d, &cn.points), &mesh.points) / dd;
+            let motion = rigid();
+            let out = run(&d, &pose(&cn, &motion));
+            let rigid_err = max_distance(&out, &pose_points(&mesh.points, &motion)) / dd;
+            eprintln!(
+                "{name} {net}: {on_curve} vertices on the curvenet; identity {err:.3e} D, \
+                 rigid {rigid_err:.3e} D"
+            );
+            assert!(err < 1e-6, "{name} {net}: {err:e} D");
+            assert!(rigid_err < 1e-4, "{name} {net}: {rigid_err:e} D");
+        }
+    }
+}
+
+#[test]
+fn folding_along_an_edge_line_creases_there() {
+    let x0 = 0.5;
+    let fold_at = |p: DVec3| {
+        if p.x < x0 {
+            DVec3::new(x0, p.y, p.z + (x0 - p.x))
+        } else {
+            p
+        }
+    };
+    for (name, mesh) in meshes() {
+        let cn = edge_cross(0.3);
+        let d = bind(&mesh, &cn);
+        let out = run(&d, &pose(&cn, fold_at));
+        let cell = 1.0 / 20.0;
+        let (mut left, mut right) = (DVec3::ZERO, DVec3::ZERO);
+        for (n, c) in face_normals(&mesh, &out) {
+            let dy = (c.y - 0.5).abs();
+            let dx = c.x - x0;
+            if !(0.08..=0.22).contains(&dy) || !(0.4 * cell..=2.0 * cell).contains(&dx.abs()) {
+                continue;
+            }
+            if dx < 0.0 {
+                left += n.as_dvec3();
+            } else {
+                right += n.as_dvec3();
+            }
+        }
+        let standing = left
+            .angle_between(DVec3::X)
+            .min(left.angle_between(-DVec3::X))
+            .to_degrees();
+        let flat = right
+            .angle_between(DVec3::Z)
+            .min(right.angle_between(-DVec3::Z))
+            .to_degrees();
+        // The vertices on the fold line stay on it: the crease is the edge line itself.
+        let on_line = mesh
+            .points
+            .iter()
+            .zip(&out)
+            .filter(|(r, _)| r.x == 0.5 && (r.y - 0.5).abs() < 0.25)
+            .map(|(r, o)| o.as_dvec3().distance(r.as_dvec3()))
+            .fold(0.0, f64::max);
+        eprintln!(
+            "edge-line crease {name}: folded side {standing:.2}° off vertical, other \
+             {flat:.2}° off flat; fold-line vertices moved {on_line:.3e}"
+        );
+        assert!(
+            standing < 10.0 && flat < 10.0,
+            "{name}: {standing}°, {flat}°"
+        );
+        assert!(on_line < 1e-6, "{name}: {on_line}");
+    }
+}
+
+/// As the arm example: a ring drawn on an edge loop of a tube (a circle through the loop's
+/// vertices, bulging off its edges between them) and a line along the tube's vertex line meeting
+/// it at a mesh vertex, 4-valent.
+/// The curvenet of [`a_ring_on_an_edge_loop_of_a_tube_binds_and_keeps_identity`].
+fn tube_edge_loop() -> Curvenet {
+    let mut b = crate::analysis::fixtures::NetBuilder::default();
+    let at = |angle: f32, z: f32| Vec3::new(angle.cos(), angle.sin(), z);
+    let c = b.knot(at(0.0, 1.0));
+    let top = b.knot(at(0.0, 1.6));
+    let bottom = b.knot(at(0.0, 0.45));
+    b.line(c, top);
+    b.line(c, bottom);
+    let k = 4.0 / 3.0 * (std::f32::consts::PI / 8.0).tan();
+    let mut prev = c;
+    for q in 1..=4 {
+        let (a0, a1) = (
+            std::f32::consts::FRAC_PI_2 * (q - 1) as f32,
+            std::f32::consts::FRAC_PI_2 * q as f32,
+        );
+        let (p0, p1) = (at(a0, 1.0), at(a1, 1.0));
+        let t0 = Vec3::new(-a0.sin(), a0.cos(), 0.0);
+        let t1 = Vec3::new(-a1.sin(), a1.cos(), 0.0);
+        let next = if q == 4 { c } else { b.knot(p1) };
+        b.curve(prev, p0 + t0 * k, p1 - t1 * k, next);
+        prev = next;
+    }
+    b.build()
+}
+
+#[test]
+fn a_ring_on_an_edge_loop_of_a_tube_binds_and_keeps_identity() {
+    let mesh = cylinder(24, 12, 1.0, 2.0);
+    let cn = tube_edge_loop();
+    let d = bind(&mesh, &cn);
+    // The loop's 24 vertices and the vertex line's between z = 0.45 and 1.6 are the curvenet's.
+    let on_curve = (0..d.num_vertices())
+        .filter(|&v| d.solver().vertex_role(v) == Some(crate::solve::VertexRole::Curve))
+        .count();
+    let dd = diagonal(&mesh);
+    let err = max_distance(&run(&d, &cn.points), &mesh.points) / dd;
+    let motion = rigid();
+    let out = run(&d, &pose(&cn, &motion));
+    let rigid_err = max_distance(&out, &pose_points(&mesh.points, &motion)) / dd;
+    eprintln!(
+        "edge-loop ring: {on_curve} vertices on the curvenet, {} cut faces for {}; identity \
+         {err:.3e} D, rigid {rigid_err:.3e} D",
+        d.bind_report().cut_faces,
+        mesh.num_faces()
+    );
+    assert_eq!(on_curve, 24 + 6, "{on_curve}");
+    assert!(err < 1e-6, "{err:e} D");
+    assert!(rigid_err < 1e-4, "{rigid_err:e} D");
+}
+
+/// Layered on a rigidly moved copy of a curved mesh with the curvenet moved alike, `preceding`
+/// is the identity there: the corners off their chords keep their offsets on the incoming
+/// surface.
+#[test]
+fn preceding_identity_on_a_moved_tube() {
+    let mesh = cylinder(24, 12, 1.0, 2.0);
+    let motion = rigid();
+    let incoming = pose_points(&mesh.points, &motion);
+    for (net, cn) in [
+        ("tube cross", tube_cross()),
+        ("edge loop", tube_edge_loop()),
+    ] {
+        let d = bind(&mesh, &cn);
+        let mut out = vec![Vec3::ZERO; d.num_vertices()];
+        d.deform_layered(
+            &pose(&cn, &motion),
+            &incoming,
+            RestMode::Preceding,
+            &mut out,
+        )
+        .unwrap();
+        let err = max_distance(&out, &incoming) / diagonal(&mesh);
+        eprintln!("preceding identity, moved tube, {net}: {err:.3e} D");
+        assert!(err < 1e-6, "{net}: {err:e} D");
+    }
+}
+
+/// Rings on random edge loops of the tube (knots on the loop's vertices or between them) with an
+/// axial line meeting them, along a vertex line or through the middle of facets: each binds and
+/// keeps identity and rigid motion.
+#[test]
+fn rings_on_random_edge_loops_of_a_tube() {
+    let mesh = cylinder(24, 12, 1.0, 2.0);
+    let dd = diagonal(&mesh);
+    let mut rng = crate::laplacian::tests::Lcg(0x0123_4567);
+    let step = std::f32::consts::TAU / 24.0;
+    for trial in 0..12 {
+        let ring = 2 + (rng.next_f64() * 8.0) as usize;
+        let z = 2.0 * ring as f32 / 12.0;
+        let on_vertex = trial % 2 == 0;
+        let a = if on_vertex {
+            step * (rng.next_f64() * 24.0).floor() as f32
+        } else {
+            step * (rng.next_f64() * 24.0) as f32
+        };
+        let mut b = crate::analysis::fixtures::NetBuilder::default();
+        let at = |angle: f32, z: f32| Vec3::new(angle.cos(), angle.sin(), z);
+        let c = b.knot(at(a, z));
+        let top = b.knot(at(a, (z + 0.55).min(1.95)));
+        let bottom = b.knot(at(a, (z - 0.55).max(0.05)));
+        b.line(c, top);
+        b.line(c, bottom);
+        let k = 4.0 / 3.0 * (std::f32::consts::PI / 8.0).tan();
+        let mut prev = c;
+        for q in 1..=4 {
+            let (a0, a1) = (
+                a + std::f32::consts::FRAC_PI_2 * (q - 1) as f32,
+                a + std::f32::consts::FRAC_PI_2 * q as f32,
+            );
+            let t0 = Vec3::new(-a0.sin(), a0.cos(), 0.0);
+            let t1 = Vec3::new(-a1.sin(), a1.cos(), 0.0);
+            let next = if q == 4 { c } else { b.knot(at(a1, z)) };
+            b.curve(prev, at(a0, z) + t0 * k, at(a1, z) - t1 * k, next);
+            prev = next;
+        }
+        let cn = b.build();
+        let what = format!("trial {trial}: loop {ring}, angle {a}, knot on a vertex {on_vertex}");
+        let d = ProfileDeformer::bind(&mesh, &cn, &DeformerOptions::default())
+            .unwrap_or_else(|e| panic!("{what}: {e}"));
+        let on_curve = (0..d.num_vertices())
+            .filter(|&v| d.solver().vertex_role(v) == Some(crate::solve::VertexRole::Curve))
+            .count();
+        let err = max_distance(&run(&d, &cn.points), &mesh.points) / dd;
+        let motion = rigid();
+        let out = run(&d, &pose(&cn, &motion));
+        let rigid_err = max_distance(&out, &pose_points(&mesh.points, &motion)) / dd;
+        eprintln!(
+            "{what}: {on_curve} curve vertices; identity {err:.3e} D, rigid {rigid_err:.3e} D"
+        );
+        assert!(on_curve >= 24, "{what}: {on_curve}");
+        assert!(err < 1e-6, "{what}: {err:e} D");
+        assert!(rigid_err < 1e-4, "{what}: {rigid_err:e} D");
+    }
+}
+
+/// Under a bend, the mesh vertices the edge cross runs through land on the posed curves (the
+/// polyline of posed samples): the curvenet wins there.
+#[test]
+fn vertices_on_the_curvenet_follow_the_posed_curves() {
+    for (name, mesh) in meshes() {
+        let cn = edge_cross(0.3);
+        let d = bind(&mesh, &cn);
+        let dd = diagonal(&mesh);
+        for r in [0.4, 1.0] {
+            let posed_pool = pose(&cn, wrap(r));
+            let out = run(&d, &posed_pool);
+            let posed = d.posed_samples(&posed_pool).unwrap();
+            let mut worst = 0.0f64;
+            let mut count = 0;
+            for (v, o) in out.iter().enumerate() {
+                if d.solver().vertex_role(v) != Some(crate::solve::VertexRole::Curve) {
+                    continue;
+                }
+                count += 1;
+                let o = o.as_dvec3();
+                let mut near = f64::INFINITY;
+                for cs in &d.sampling().curves {
+                    let range = cs.range();
+                    for j in range.start..range.end - 1 {
+                        let (a, b) = (posed[j], posed[j + 1]);
+                        let e = b - a;
+                        let t = ((o - a).dot(e) / e.length_squared()).clamp(0.0, 1.0);
+                        near = near.min(o.distance(a + e * t));
+                    }
+                }
+                worst = worst.max(near);
+            }
+            eprintln!(
+                "{name}, wrap radius {r}: {count} curve vertices, farthest {:.3e} D from the \
+                 posed curves",
+                worst / dd
+            );
+            assert!(count >= 20, "{name}: {count}");
+            assert!(worst / dd < 1e-4, "{name}: {:e} D", worst / dd);
+        }
+    }
+}
