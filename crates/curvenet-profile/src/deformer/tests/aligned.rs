@@ -298,3 +298,150 @@ fn vertices_on_the_curvenet_follow_the_posed_curves() {
         }
     }
 }
+
+/// The arm example (examples/arm/make_arm.py): a tube along x, 36 rings × 24 sides, radius 0.25,
+/// length 3, with its ElbowNet — a ring of four quarter arcs on the edge loop at x = 1.5 (knots
+/// on loop vertices) and two splines along the vertex line y = +0.25, z = 0 meeting the ring at
+/// its top knot, a mesh vertex: 4-valent.
+fn arm() -> (PolyMesh, Curvenet) {
+    let (length, radius, rings, sides) = (3.0f64, 0.25f64, 36usize, 24usize);
+    let mut points = Vec::new();
+    for r in 0..=rings {
+        let x = length * r as f64 / rings as f64;
+        for s in 0..sides {
+            let a = std::f64::consts::TAU * s as f64 / sides as f64;
+            points.push(DVec3::new(x, radius * a.cos(), radius * a.sin()).as_vec3());
+        }
+    }
+    let (mut counts, mut indices) = (Vec::new(), Vec::new());
+    for r in 0..rings {
+        for s in 0..sides {
+            let (a, b) = ((r * sides + s) as i32, (r * sides + (s + 1) % sides) as i32);
+            counts.push(4);
+            indices.extend([a, a + sides as i32, b + sides as i32, b]);
+        }
+    }
+    let mesh = PolyMesh::new(points, &counts, &indices).unwrap();
+    let mut b = crate::analysis::fixtures::NetBuilder::default();
+    let k = 4.0 / 3.0 * (std::f64::consts::PI / 8.0).tan();
+    let knot_at = |a: f64| DVec3::new(1.5, radius * a.cos(), radius * a.sin());
+    let angles = [0.0, 0.5, 1.0, 1.5].map(|q| q * std::f64::consts::PI);
+    let knots: Vec<u32> = angles
+        .iter()
+        .map(|&a| b.knot(knot_at(a).as_vec3()))
+        .collect();
+    for q in 0..4 {
+        let (a0, a1) = (angles[q], angles[q] + std::f64::consts::FRAC_PI_2);
+        let t0 = DVec3::new(0.0, -a0.sin() * radius * k, a0.cos() * radius * k);
+        let t1 = DVec3::new(0.0, a1.sin() * radius * k, -a1.cos() * radius * k);
+        let (p0, p1) = (knot_at(a0), knot_at(a1));
+        b.curve(
+            knots[q],
+            (p0 + t0).as_vec3(),
+            (p1 + t1).as_vec3(),
+            knots[(q + 1) % 4],
+        );
+    }
+    let top = |x: f64| DVec3::new(x, radius, 0.0).as_vec3();
+    let (start, end) = (b.knot(top(0.6)), b.knot(top(2.4)));
+    b.curve(start, top(0.9), top(1.2), knots[0]);
+    b.curve(knots[0], top(1.8), top(2.1), end);
+    (mesh, b.build())
+}
+
+#[test]
+fn the_arm_example_binds_keeps_identity_and_bends() {
+    let (mesh, cn) = arm();
+    let d = bind(&mesh, &cn);
+    let dd = diagonal(&mesh);
+    let on_curve = (0..d.num_vertices())
+        .filter(|&v| d.solver().vertex_role(v) == Some(crate::solve::VertexRole::Curve))
+        .count();
+    let report = d.bind_report();
+    let err = max_distance(&run(&d, &cn.points), &mesh.points) / dd;
+    let motion = rigid();
+    let rigid_err = max_distance(
+        &run(&d, &pose(&cn, &motion)),
+        &pose_points(&mesh.points, &motion),
+    ) / dd;
+    eprintln!(
+        "arm: {} samples, {} cut faces for {}, {on_curve} vertices on the curvenet; identity \
+         {err:.3e} D, rigid {rigid_err:.3e} D",
+        report.samples,
+        report.cut_faces,
+        mesh.num_faces()
+    );
+    // The loop's 24 vertices and the top line's 21 between x = 0.6 and 2.4 (ring spacing 1/12),
+    // one of them the loop's.
+    assert_eq!(on_curve, 24 + 21 - 1, "{on_curve}");
+    assert!(err < 1e-6, "{err:e} D");
+    assert!(rigid_err < 1e-4, "{rigid_err:e} D");
+
+    // Bend the elbow: the forearm side of the top line turns 60° about z through the elbow and
+    // the ring half as far, as the example's skinning weights do at x = 1.5.
+    let turn = |angle: f64| {
+        let q = glam::DQuat::from_rotation_z(angle);
+        let elbow = DVec3::new(1.5, 0.0, 0.0);
+        move |p: DVec3| elbow + q * (p - elbow)
+    };
+    let (full, half) = (turn(60f64.to_radians()), turn(30f64.to_radians()));
+    let posed: Vec<Vec3> = cn
+        .points
+        .iter()
+        .map(|p| {
+            let p = p.as_dvec3();
+            if p.x > 1.5 + 1e-3 {
+                full(p)
+            } else if p.x > 1.5 - 1e-3 {
+                half(p)
+            } else {
+                p
+            }
+            .as_vec3()
+        })
+        .collect();
+    let out = run(&d, &posed);
+    assert!(out.iter().all(|p| p.is_finite()));
+    // The mesh vertices on the top line (which lies on the surface, no offsets) land on the
+    // posed line.
+    let posed_samples = d.posed_samples(&posed).unwrap();
+    let (mut worst, mut count) = (0.0f64, 0);
+    for (v, (o, r)) in out.iter().zip(&mesh.points).enumerate() {
+        let on_line = (r.y - 0.25).abs() < 1e-6 && r.z.abs() < 1e-6;
+        if d.solver().vertex_role(v) != Some(crate::solve::VertexRole::Curve) || !on_line {
+            continue;
+        }
+        let o = o.as_dvec3();
+        let near = posed_samples
+            .windows(2)
+            .map(|w| {
+                let e = w[1] - w[0];
+                let t = ((o - w[0]).dot(e) / e.length_squared()).clamp(0.0, 1.0);
+                o.distance(w[0] + e * t)
+            })
+            .fold(f64::INFINITY, f64::min);
+        worst = worst.max(near);
+        count += 1;
+    }
+    assert_eq!(count, 21);
+    // Beyond the curvenet the tube is free (nothing pins it; in the example the skinning of the
+    // preceding rest pose does): its ends take a blend of the ring's and the line's turns.
+    let (mut shoulder, mut wrist) = (0.0f64, 0.0f64);
+    for (o, r) in out.iter().zip(&mesh.points) {
+        let (o, r) = (o.as_dvec3(), r.as_dvec3());
+        if r.x < 0.1 {
+            shoulder = shoulder.max(o.distance(r));
+        }
+        if r.x > 2.9 {
+            wrist = wrist.max(o.distance(full(r)));
+        }
+    }
+    eprintln!(
+        "arm, elbow bent 60°: top-line vertices {:.3e} D off the posed line; free ends: shoulder \
+         moved {:.3e} D, wrist {:.3e} D off the forearm's turn",
+        worst / dd,
+        shoulder / dd,
+        wrist / dd
+    );
+    assert!(worst / dd < 1e-4, "{:e} D", worst / dd);
+}
