@@ -6,12 +6,19 @@ set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo"
 
-echo "== cargo test (workspace)"
-cargo test --ignore-rust-version --workspace
+# The default build needs no system package; check that it still builds and that the
+# subdivision crate's fallbacks hold without OpenSubdiv.
+echo "== cargo test (curvenet-subdiv, default features: no OpenSubdiv)"
+cargo test --ignore-rust-version -p curvenet-subdiv
 
-echo "== build the curvenet binary for the conformance tests"
-cargo build --ignore-rust-version -p curvenet-cli
-export CURVENET_BIN="$repo/target/debug/curvenet"
+# Everything else with Pixar's OpenSubdiv (needs Debian cmake and libclang-dev; .ci/run
+# installs them).
+echo "== cargo test (workspace, with OpenSubdiv)"
+cargo test --ignore-rust-version --workspace --features curvenet-subdiv/opensubdiv
+
+echo "== build the curvenet binary (with OpenSubdiv) for the conformance tests"
+cargo build --ignore-rust-version -p curvenet-cli --features opensubdiv
+export CURVENET_BIN="${CARGO_TARGET_DIR:-$repo/target}/debug/curvenet"
 
 echo "== conformance tests against usd-core"
 tools/pyenv.sh -m pytest tests/conformance -q -p no:cacheprovider

@@ -1,5 +1,5 @@
 use curvenet_author::{AuthorError, Bindings, BoundCurvenet};
-use curvenet_geom::{PolyMesh, Surface};
+use curvenet_geom::Surface;
 use curvenet_model::{Basis, Scene};
 use curvenet_usd::rig::{BindingSpec, CurvenetSpec, RigLayer};
 use curvenet_usd::{StageReader, UsdError};
@@ -152,27 +152,29 @@ impl Session {
         Ok(self.reader.local_to_world(&owner, start)?.inverse())
     }
 
-    /// The surface of `mesh` expressed in the local space of prim `curvenet`.
+    /// The surface of `mesh` expressed in the local space of prim `curvenet`: its limit surface
+    /// when its `subdivisionScheme` subdivides (what renderers show), else its polygons. A build
+    /// without OpenSubdiv uses the polygons and says so once on stderr.
     fn surface(&mut self, mesh: &str, curvenet: &str) -> Result<(Surface, DMat4), EditError> {
-        let m = self
+        let prim = self
             .scene
             .meshes
             .iter()
             .find(|m| m.path == mesh)
-            .ok_or_else(|| self.err(format!("{mesh}: no such mesh on the stage")))?
-            .mesh
-            .clone();
+            .ok_or_else(|| self.err(format!("{mesh}: no such mesh on the stage")))?;
+        let mut sub = prim.subdiv_mesh();
         let start = self.scene.time.start;
         let to_world = self.reader.local_to_world(mesh, start)?;
         let world_to_local = self.world_to_local(curvenet)?;
         let xf = world_to_local * to_world;
-        let points = m
-            .points
-            .iter()
-            .map(|p| xf.transform_point3(p.as_dvec3()).as_vec3())
-            .collect();
-        let local = PolyMesh { points, ..m };
-        let surface = Surface::new(&local).map_err(|e| self.err(format!("{mesh}: {e}")))?;
+        for p in &mut sub.mesh.points {
+            *p = xf.transform_point3(p.as_dvec3()).as_vec3();
+        }
+        let (surface, warning) = curvenet_subdiv::authoring_surface(&sub)
+            .map_err(|e| self.err(format!("{mesh}: {e}")))?;
+        if let Some(w) = warning {
+            eprintln!("curvenet: warning: {}: {mesh}: {w}", self.stage.display());
+        }
         Ok((surface, world_to_local))
     }
 
@@ -230,9 +232,9 @@ impl Session {
             world_to_local,
             exists: true,
             deformer: None,
+            rest_pose: None,
             was_bound: c.binding.is_some(),
         })
-            rest_pose: None,
     }
 
     fn widths(&self, curvenet: &str, n: usize) -> Result<Vec<f32>, EditError> {
@@ -284,9 +286,9 @@ impl Session {
             world_to_local,
             exists: false,
             deformer: None,
+            rest_pose: None,
             was_bound: false,
         })
-            rest_pose: None,
     }
 
     /// Authors `loaded` into the edit layer (in memory; [`Session::save`] writes it).
@@ -327,9 +329,9 @@ impl Session {
             basis: (!loaded.exists).then(|| basis_token(c.basis).to_string()),
             surface: (!loaded.exists).then(|| loaded.mesh.clone()),
             deformer: loaded.deformer.clone(),
+            rest_pose: loaded.rest_pose.clone(),
             binding,
         };
-            rest_pose: loaded.rest_pose.clone(),
         self.layer
             .write_curvenet(&loaded.path, &spec, !loaded.exists)?;
         Ok(())

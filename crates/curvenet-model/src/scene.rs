@@ -64,6 +64,29 @@ pub enum Subdivision {
     Bilinear,
 }
 
+impl Subdivision {
+    /// The subdivision crate's name for the scheme.
+    pub fn scheme(self) -> curvenet_subdiv::Scheme {
+        match self {
+            Subdivision::None => curvenet_subdiv::Scheme::None,
+            Subdivision::CatmullClark => curvenet_subdiv::Scheme::CatmullClark,
+            Subdivision::Loop => curvenet_subdiv::Scheme::Loop,
+            Subdivision::Bilinear => curvenet_subdiv::Scheme::Bilinear,
+        }
+    }
+}
+
+impl MeshPrim {
+    /// The mesh as a subdivision surface description.
+    pub fn subdiv_mesh(&self) -> curvenet_subdiv::SubdivMesh {
+        curvenet_subdiv::SubdivMesh {
+            mesh: self.mesh.clone(),
+            scheme: self.subdivision.scheme(),
+            tags: self.subdiv_tags.clone(),
+        }
+    }
+}
+
 /// How a skinned prim is bound to its skeleton.
 #[derive(Clone, Debug)]
 pub struct SkelBinding {
@@ -78,6 +101,9 @@ pub struct MeshPrim {
     pub path: String,
     pub mesh: PolyMesh,
     pub subdivision: Subdivision,
+    /// `interpolateBoundary`, `triangleSubdivisionRule`, creases and corners: what besides the
+    /// scheme shapes the limit surface.
+    pub subdiv_tags: curvenet_subdiv::Tags,
     /// `primvars:normals` (or `normals`) with vertex interpolation, when authored.
     pub normals: Option<NormalsPrimvar>,
     /// `orientation = "leftHanded"`: faces wind clockwise, so normals computed from the winding

@@ -12,6 +12,7 @@ use curvenet_model::{
     MeshPrim, NormalsPrimvar, RestPose, Scene, SkelBinding, Skeleton, SkeletonPrim, Subdivision,
     WireParams,
 };
+use curvenet_subdiv::{Boundary, Tags, TriangleRule};
 use glam::DMat4;
 use openusd::gf;
 use openusd::sdf::Value;
@@ -251,6 +252,7 @@ impl StageReader {
                 ))
             }
         };
+        let subdiv_tags = self.read_subdiv_tags(path, n)?;
         let normals = self.read_normals(path, n)?;
         let orientation: Option<openusd::tf::Token> = self.typed(path, "orientation", "token")?;
         let left_handed = orientation.is_some_and(|o| o.as_str() == "leftHanded");
@@ -260,11 +262,68 @@ impl StageReader {
             path: path.to_string(),
             mesh,
             subdivision,
+            subdiv_tags,
             normals,
             left_handed,
             has_blend_shapes: binding.is_some()
                 && self.value(path, "skel:blendShapes", None)?.is_some(),
             binding,
+        })
+    }
+
+    /// `interpolateBoundary`, `triangleSubdivisionRule`, `crease*` and `corner*`.
+    fn read_subdiv_tags(&self, path: &str, points: usize) -> Result<Tags, UsdError> {
+        let token = |name: &str| -> Result<Option<String>, UsdError> {
+            let t: Option<openusd::tf::Token> = self.typed(path, name, "token")?;
+            Ok(t.map(|t| t.as_str().to_string()))
+        };
+        let boundary = match token("interpolateBoundary")?.as_deref() {
+            None | Some("edgeAndCorner") => Boundary::EdgeAndCorner,
+            Some("edgeOnly") => Boundary::EdgeOnly,
+            Some("none") => Boundary::None,
+            Some(other) => {
+                return Err(self.err_prop(
+                    path,
+                    "interpolateBoundary",
+                    format!("unknown value \"{other}\" (edgeAndCorner, edgeOnly or none)"),
+                ))
+            }
+        };
+        let triangle_rule = match token("triangleSubdivisionRule")?.as_deref() {
+            None | Some("catmullClark") => TriangleRule::CatmullClark,
+            Some("smooth") => TriangleRule::Smooth,
+            Some(other) => {
+                return Err(self.err_prop(
+                    path,
+                    "triangleSubdivisionRule",
+                    format!("unknown value \"{other}\" (catmullClark or smooth)"),
+                ))
+            }
+        };
+        let ints = |name: &str| -> Result<Vec<i32>, UsdError> {
+            Ok(self
+                .typed::<Vec<i32>>(path, name, "int[]")?
+                .unwrap_or_default())
+        };
+        let floats = |name: &str| -> Result<Vec<f32>, UsdError> {
+            Ok(self
+                .typed::<Vec<f32>>(path, name, "float[]")?
+                .unwrap_or_default())
+        };
+        let (creases, corners) = Tags::from_usd(
+            points,
+            &ints("creaseIndices")?,
+            &ints("creaseLengths")?,
+            &floats("creaseSharpnesses")?,
+            &ints("cornerIndices")?,
+            &floats("cornerSharpnesses")?,
+        )
+        .map_err(|e| self.err_prop(path, e.array.usd_name(), e.message))?;
+        Ok(Tags {
+            boundary,
+            triangle_rule,
+            creases,
+            corners,
         })
     }
 
