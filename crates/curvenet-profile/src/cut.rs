@@ -451,9 +451,11 @@ pub fn bind(
                 }
                 if let (Some(g), Some(s)) = (group.get_mut(k), samples.get_mut(k)) {
                     *g = first;
-                    s.surface = pa.surface;
-                    s.location = pa.location;
-                    s.offset = pa.surface - positions.get(k).copied().unwrap_or(pa.surface);
+                    let q = positions.get(k).copied().unwrap_or(pa.surface);
+                    *s = SampleBinding {
+                        offset: pa.surface - q,
+                        ..pa
+                    };
                 }
             }
             None => {

@@ -276,7 +276,9 @@ fn check_cut(what: &str, mesh: &PolyMesh, sampling: &Sampling, b: &Binding) {
     }
     for s in &b.samples {
         // On the plane only snapping moves a sample, by at most ε.
-        assert!(s.offset.length() <= b.tolerance * (1.0 + 1e-9), "{what}");
+        if mesh.points.iter().all(|p| p.z == 0.0) {
+            assert!(s.offset.length() <= b.tolerance * (1.0 + 1e-9), "{what}");
+        }
         let at = s.location.position(&points).unwrap();
         assert!((at - s.surface).length() <= 1e-9 * d, "{what}: {s:?}");
     }

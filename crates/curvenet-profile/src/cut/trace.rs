@@ -309,7 +309,7 @@ impl Tracer<'_> {
                     along = Some((off, w));
                 }
             }
-            if geom.cuttable(f, a).is_err() && refusal.is_none() {
+            if refusal.is_none() {
                 refusal = geom.cuttable(f, a).err();
             }
         }

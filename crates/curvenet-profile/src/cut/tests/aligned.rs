@@ -335,3 +335,84 @@ fn random_snapped_polylines_bind_unless_they_cross_themselves() {
         "{bound} bound, {refused} refused"
     );
 }
+
+/// A closed surface of revolution about z, `around` × `rings` planar trapezoids, radius
+/// 1 + 0.4 sin(1.5 z) for z ∈ [0, 2]: every face tilted differently.
+fn lathe(around: usize, rings: usize) -> PolyMesh {
+    let radius = |z: f64| 1.0 + 0.4 * (1.5 * z).sin();
+    let mut points = Vec::new();
+    for j in 0..=rings {
+        let z = 2.0 * j as f64 / rings as f64;
+        for i in 0..around {
+            let a = std::f64::consts::TAU * i as f64 / around as f64;
+            points.push(DVec3::new(radius(z) * a.cos(), radius(z) * a.sin(), z).as_vec3());
+        }
+    }
+    let id = |i: usize, j: usize| (j * around + i % around) as i32;
+    let (mut counts, mut indices) = (Vec::new(), Vec::new());
+    for j in 0..rings {
+        for i in 0..around {
+            counts.push(4);
+            indices.extend([id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
+        }
+    }
+    PolyMesh::new(points, &counts, &indices).unwrap()
+}
+
+/// On the lathe: rings drawn through an edge loop's vertices (bulging off its edges between
+/// them) and slanted arcs in generic positions all bind — tiling, valid, identity exact on the
+/// curved surface — with no internal failure.
+#[test]
+fn curves_on_a_curved_surface_of_revolution_bind_and_keep_identity() {
+    let (around, rings) = (16, 10);
+    let mesh = lathe(around, rings);
+    let radius = |z: f64| 1.0 + 0.4 * (1.5 * z).sin();
+    let mut rng = crate::laplacian::tests::Lcg(0xabcd_ef01);
+    for trial in 0..16 {
+        let ring = 2 + (rng.next_f64() * 6.0) as usize;
+        let z0 = 2.0 * ring as f64 / rings as f64;
+        let start = rng.next_f64() * std::f64::consts::TAU;
+        let (pts, closed, what) = if trial % 2 == 0 {
+            // A full ring on edge loop `ring`, 64 samples.
+            let pts: Vec<DVec3> = (0..64)
+                .map(|k| {
+                    let a = start + std::f64::consts::TAU * k as f64 / 64.0;
+                    DVec3::new(radius(z0) * a.cos(), radius(z0) * a.sin(), z0)
+                })
+                .collect();
+            (pts, true, format!("trial {trial}: ring on loop {ring}"))
+        } else {
+            // A slanted arc, off every loop, a third of the way round.
+            let rise = 0.2 + 0.5 * rng.next_f64();
+            let pts: Vec<DVec3> = (0..40)
+                .map(|k| {
+                    let u = k as f64 / 39.0;
+                    let a = start + std::f64::consts::TAU / 3.0 * u;
+                    let z = z0 - 0.1 + rise * u + 0.0123;
+                    DVec3::new(radius(z) * a.cos(), radius(z) * a.sin(), z)
+                })
+                .collect();
+            (
+                pts,
+                false,
+                format!("trial {trial}: slanted arc from loop {ring}"),
+            )
+        };
+        let (s, pos) = sampling(&[(pts, closed, Some(0), if closed { Some(0) } else { Some(1) })]);
+        let b = bind(&mesh, &s, &pos, &BindOptions::default())
+            .unwrap_or_else(|e| panic!("{what}: {e}"));
+        check_cut(&what, &mesh, &s, &b);
+        check_sides(&what, &s, &b);
+        check_solver(&what, &mesh, &b);
+        let through = b
+            .crossings
+            .iter()
+            .filter(|x| matches!(x.location, SurfaceLocation::Vertex(_)))
+            .count();
+        eprintln!(
+            "lathe, {what}: {} crossings ({through} at vertices), {} curve vertices",
+            b.crossings.len(),
+            curve_vertices(&b).len()
+        );
+    }
+}
