@@ -3,8 +3,13 @@
 The arm is a capped-free cylinder along +x, 3 units long, skinned to a three-joint chain
 (shoulder, elbow, wrist). Its curvenet is a ring of four Bézier splines around the elbow plus two
 splines along the top of the arm that meet the ring at its top knot: a 4-valent intersection.
-Every knot is bound to the joints near it, and each tangent handle carries its knot's binding so
-that handles follow their knot.
+Every control point is bound to the joints near it with the weights the mesh has there, so
+that, posed by the rig alone, the curvenet stays on the skinned surface. The curvenet runs between the mesh's edge loops (half a ring and
+half a side off them), as a rigger drawing freehand would leave it. Its profile deformer layers on
+skinning (`curvenet:restPose = "preceding"`).
+
+shot.usda bakes the profile deformer on top of skinning; shot_skin.usda is the same shot with the
+curvenet's envelope at 0, i.e. skinning alone (the baseline the UsdSkel parity tests use).
 
 shot_wire.usda is the same shot deformed by the wire deformer: anim_wire.usda holds the animator's
 adjustment that lifts the ring's top knot, and the shot layer switches the curvenet to `wire`.
@@ -28,6 +33,8 @@ RINGS, SIDES = 36, 24
 JOINTS = ["shoulder", "shoulder/elbow", "shoulder/elbow/wrist"]
 JOINT_X = [0.0, 1.5, 3.0]
 FRAMES = (1, 48)
+RING_X = 1.5 + LENGTH / RINGS / 2  # midway between two edge loops
+RING_ANGLE = math.pi / SIDES  # midway between two sides
 
 
 def smoothstep(a, b, x):
@@ -86,22 +93,31 @@ def write_model(path):
     return points
 
 
-def ring_splines(x, first_index):
-    """Four quarter-circle Bézier splines around the arm at x; returns (points, splines)."""
+def ring_splines(x, first_index, top_knot=None):
+    """Four quarter-circle Bézier splines around the arm at x; returns (points, splines). The pool
+    holds the four knots, then eight handles; with `top_knot`, the knot at RING_ANGLE is that
+    existing pool index instead and the new points are three knots and eight handles."""
     k = 4 / 3 * math.tan(math.pi / 8)  # handle length of a quarter circle, as a fraction of r
     pts, splines = [], []
-    knots = [(x, RADIUS * math.cos(a), RADIUS * math.sin(a)) for a in (0, math.pi / 2, math.pi, 3 * math.pi / 2)]
+    knots = [(x, RADIUS * math.cos(RING_ANGLE + q * math.pi / 2), RADIUS * math.sin(RING_ANGLE + q * math.pi / 2))
+             for q in range(4)]
     for q in range(4):
-        a0 = q * math.pi / 2
+        a0 = RING_ANGLE + q * math.pi / 2
         a1 = a0 + math.pi / 2
         t0 = (0, -math.sin(a0) * RADIUS * k, math.cos(a0) * RADIUS * k)
         t1 = (0, math.sin(a1) * RADIUS * k, -math.cos(a1) * RADIUS * k)
         p0, p1 = knots[q], knots[(q + 1) % 4]
         pts += [tuple(a + b for a, b in zip(p0, t0)), tuple(a + b for a, b in zip(p1, t1))]
-    # pool: 4 knots then 8 handles
-    pool = knots + pts
+    if top_knot is None:
+        index = [first_index + q for q in range(4)]
+        pool = knots + pts
+        handles = first_index + 4
+    else:
+        index = [top_knot] + [first_index + q for q in range(3)]
+        pool = knots[1:] + pts
+        handles = first_index + 3
     for q in range(4):
-        splines += [first_index + q, first_index + 4 + 2 * q, first_index + 5 + 2 * q, first_index + (q + 1) % 4]
+        splines += [index[q], handles + 2 * q, handles + 1 + 2 * q, index[(q + 1) % 4]]
     return pool, splines
 
 
@@ -121,16 +137,19 @@ def write_rig(path, mesh_points):
     binding.CreateJointWeightsPrimvar(False, 2).Set(wts)
     binding.CreateGeomBindTransformAttr(Gf.Matrix4d(1))
 
-    pool, splines = ring_splines(1.5, 0)
-    # Two splines along the top (y = +radius), meeting the ring's top knot (index 0, at angle 0).
-    top = lambda x: (x, RADIUS, 0.0)
+    pool, splines = ring_splines(RING_X, 0)
+    # Two splines along the top of the arm, meeting the ring's top knot (index 0).
+    top = lambda x: (x, RADIUS * math.cos(RING_ANGLE), RADIUS * math.sin(RING_ANGLE))
     start, end = len(pool), len(pool) + 1
     pool += [top(0.6), top(2.4), top(0.9), top(1.2), top(1.8), top(2.1)]
     splines += [start, start + 2, start + 3, 0, 0, start + 4, start + 5, end]
-    knot_of = {}
-    for s in range(0, len(splines), 4):
-        a, ta, tb, b = splines[s:s + 4]
-        knot_of[ta], knot_of[tb] = a, b
+    # Rings through the two ends of the top splines, where the arm is rigid (all shoulder, all
+    # elbow): they hold the arm beyond the curvenet, which would otherwise follow the gradients of
+    # its nearest curves, lever-arm and all.
+    for anchor in (start, end):
+        ring, ring_idx = ring_splines(pool[anchor][0], len(pool), top_knot=anchor)
+        pool += ring
+        splines += ring_idx
     net_prim = stage.DefinePrim("/Arm/ElbowNet", "Curvenet")
     net = UsdGeom.Points(net_prim)
     net.CreatePointsAttr([Gf.Vec3f(*p) for p in pool])
@@ -138,12 +157,13 @@ def write_rig(path, mesh_points):
     net.CreateExtentAttr(UsdGeom.Points.ComputeExtent([Gf.Vec3f(*p) for p in pool], [0.04] * len(pool)))
     net_prim.CreateAttribute("curvenet:splineIndices", Sdf.ValueTypeNames.IntArray).Set(splines)
     net_prim.CreateRelationship("curvenet:surface").SetTargets([Sdf.Path("/Arm/Mesh")])
+    net_prim.CreateAttribute("curvenet:restPose", Sdf.ValueTypeNames.Token, variability=Sdf.VariabilityUniform).Set(
+        "preceding")
     nb = UsdSkel.BindingAPI.Apply(net_prim)
     nb.CreateSkeletonRel().SetTargets([Sdf.Path("/Arm/Skel")])
     idx, wts = [], []
     for i, p in enumerate(pool):
-        knot = pool[knot_of.get(i, i)]
-        for j, w in influences(knot[0]):
+        for j, w in influences(p[0]):
             idx.append(j)
             wts.append(w)
     nb.CreateJointIndicesPrimvar(False, 2).Set(idx)
@@ -172,7 +192,7 @@ def write_anim(path):
     stage.GetRootLayer().Save()
 
 
-def write_shot(path):
+def write_shot(path, envelope=None):
     stage = Usd.Stage.CreateNew(str(path))
     layer = stage.GetRootLayer()
     layer.subLayerPaths = ["anim.usda", "rig.usda", "model.usda"]
@@ -182,6 +202,8 @@ def write_shot(path):
     stage.SetFramesPerSecond(24)
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
     UsdGeom.SetStageMetersPerUnit(stage, 0.1)
+    if envelope is not None:
+        stage.OverridePrim("/Arm/ElbowNet").CreateAttribute("curvenet:envelope", Sdf.ValueTypeNames.Float).Set(envelope)
     stage.SetDefaultPrim(stage.GetPrimAtPath("/Arm"))
     layer.Save()
 
@@ -219,5 +241,6 @@ if __name__ == "__main__":
     write_rig(HERE / "rig.usda", pts)
     write_anim(HERE / "anim.usda")
     write_shot(HERE / "shot.usda")
+    write_shot(HERE / "shot_skin.usda", envelope=0.0)
     write_wire_shot(HERE / "anim_wire.usda", HERE / "shot_wire.usda")
-    print(f"wrote {HERE}/{{model,rig,anim,shot,anim_wire,shot_wire}}.usda")
+    print(f"wrote {HERE}/{{model,rig,anim,shot,shot_skin,anim_wire,shot_wire}}.usda")

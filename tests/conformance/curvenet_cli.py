@@ -10,6 +10,8 @@ from pxr import Usd, UsdGeom
 REPO = Path(__file__).resolve().parents[2]
 ASSETS = REPO.parent / "shared" / "assets"
 EXAMPLE_SHOT = REPO / "examples" / "arm" / "shot.usda"
+# The same shot with the curvenet's envelope at 0: skinning alone, what UsdSkel computes too.
+SKIN_SHOT = EXAMPLE_SHOT.parent / "shot_skin.usda"
 
 
 def binary():

@@ -5,7 +5,7 @@ from pxr import Usd, UsdSkel
 
 import curvenet_cli as cli
 
-STAGES = [cli.ASSETS / "CesiumMan.usdz", cli.ASSETS / "RiggedSimple.usdz", cli.EXAMPLE_SHOT]
+STAGES = [cli.ASSETS / "CesiumMan.usdz", cli.ASSETS / "RiggedSimple.usdz", cli.SKIN_SHOT]
 
 
 def pixar_bake(path):

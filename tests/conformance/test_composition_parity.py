@@ -131,6 +131,9 @@ def write_retimed_shot(tmp_path, how):
         shot.subLayerPaths = [str(src), str(ARM / "rig.usda"), str(ARM / "model.usda")]
         if how == "offset":
             shot.subLayerOffsets[0] = Sdf.LayerOffset(-4, 1.5)
+    # Skinning alone (the rig's profile curvenet switched off), which is what UsdSkel computes.
+    stage = Usd.Stage.Open(shot)
+    stage.OverridePrim("/Arm/ElbowNet").CreateAttribute("curvenet:envelope", Sdf.ValueTypeNames.Float).Set(0.0)
     shot.Save()
     return tmp_path / "shot.usda"
 

@@ -34,7 +34,7 @@ def test_info_reports_curvenets_with_schema_fallbacks():
     report = cli.run_json("info", cli.EXAMPLE_SHOT)
     (net,) = report["curvenets"]
     assert net["path"] == "/Arm/ElbowNet" and net["surface"] == "/Arm/Mesh"
-    assert net["splines"] == 6 and net["knots"] == 6
+    assert net["splines"] == 14 and net["knots"] == 12
     stage = Usd.Stage.Open(str(cli.EXAMPLE_SHOT))
     prim = stage.GetPrimAtPath("/Arm/ElbowNet")
     # Unauthored settings come from the schema, exactly as usd-core resolves them.

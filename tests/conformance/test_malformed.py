@@ -46,7 +46,7 @@ REFUSED = {
     "empty.usda": E("is empty"),
     "empty.usdc": E("is empty"),
     "header_only.usda": E("no mesh"),
-    "truncated_mid_file.usda": E("cannot open as USD", "truncated_mid_file.usda:34:"),
+    "truncated_mid_file.usda": E("cannot open as USD", "truncated_mid_file.usda:48:"),
     "truncated_mid_prim.usda": E("cannot open as USD", "truncated_mid_prim.usda:30:"),
     "garbage_after_header.usda": E("cannot open as USD"),
     "binary_garbage.usda": E("cannot open as USD"),
@@ -146,14 +146,14 @@ REFUSED = {
     "face_counts_sum_mismatch.usda": E("/Arm/Mesh.faceVertex", "188", "192"),
 
     # Curvenet spline indices.
-    "spline_index_out_of_range.usda": E("/Arm/ElbowNet.curvenet:splineIndices", "18"),
+    "spline_index_out_of_range.usda": E("/Arm/ElbowNet.curvenet:splineIndices", "40"),
     "spline_index_negative.usda": E("/Arm/ElbowNet.curvenet:splineIndices", "-1"),
-    "spline_indices_not_multiple_of_4.usda": E("/Arm/ElbowNet.curvenet:splineIndices", "23", "4"),
+    "spline_indices_not_multiple_of_4.usda": E("/Arm/ElbowNet.curvenet:splineIndices", "55", "4"),
 
     # Wire deformer parameters.
     "wire_dropoff_zero.usda": E("/Arm/ElbowNet.curvenet:wire:dropoffDistance", "greater than 0"),
     "wire_dropoff_negative.usda": E("/Arm/ElbowNet.curvenet:wire:dropoffDistance", "greater than 0"),
-    "wire_spline_dropoffs_wrong_length.usda": E("/Arm/ElbowNet.curvenet:wire:splineDropoffDistances", "6"),
+    "wire_spline_dropoffs_wrong_length.usda": E("/Arm/ElbowNet.curvenet:wire:splineDropoffDistances", "14"),
 
     # Stage metadata.
     "end_time_code_huge.usda": E("endTimeCode"),
@@ -195,8 +195,9 @@ TOLERATED = {
     "ok_empty_mesh.usda": Tolerated((), False, "an empty mesh is valid USD"),
     # Every point in one place: zero-area faces must not turn into NaNs.
     "ok_degenerate_mesh.usda": Tolerated((), False, "zero-area faces are valid"),
-    # The profile deformer is not implemented yet: the bake skins and says so, once.
-    "ok_profile_deformer.usda": Tolerated((("/Arm/ElbowNet", "profile"),), True, "profile is a guide for now"),
+    # The wire shot switched to the profile deformer (layered on skinning, the animator's knot
+    # adjustment included): it binds and deforms.
+    "ok_profile_deformer.usda": Tolerated((), False, "the profile deformer binds the arm's curvenet"),
     # 512 garbage bytes inside the raw points of the usdc: crate files have no checksum, usd-core
     # reads the same (finite) garbage, and so does the bake.
     "ok_corrupted_point_data.usdc": Tolerated((), False, "undetectable without a checksum"),
@@ -309,9 +310,14 @@ def check_baked(src, out):
 
 @pytest.fixture(scope="module")
 def skinned_only(tmp_path_factory):
-    """The mesh's points as baked when the curvenet is a profile guide: skinning alone."""
-    out = tmp_path_factory.mktemp("skinned") / "out.usdc"
-    proc = bake(CORPUS / "ok_profile_deformer.usda", out)
+    """The mesh's points as baked with the curvenet's envelope at 0: skinning alone."""
+    tmp = tmp_path_factory.mktemp("skinned")
+    off = tmp / "envelope_off.usda"
+    off.write_text(f'#usda 1.0\n(\n    subLayers = [@{CORPUS / "ok_profile_deformer.usda"}@]\n'
+                   '    startTimeCode = 1\n    endTimeCode = 48\n    timeCodesPerSecond = 24\n    framesPerSecond = 24\n)\n'
+                   'over "Arm"\n{\n    over "ElbowNet"\n    {\n        float curvenet:envelope = 0\n    }\n}\n')
+    out = tmp / "out.usdc"
+    proc = bake(off, out)
     assert proc.returncode == 0, proc.stderr
     return baked_points(out)
 

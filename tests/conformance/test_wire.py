@@ -20,7 +20,7 @@ def points(stage, path, t):
 @pytest.fixture(scope="module")
 def arm_bakes(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("wire")
-    cli.run("bake", cli.EXAMPLE_SHOT, "-o", tmp / "skin.usdc")
+    cli.run("bake", cli.SKIN_SHOT, "-o", tmp / "skin.usdc")
     cli.run("bake", WIRE_SHOT, "-o", tmp / "wire.usdc")
     return Usd.Stage.Open(str(tmp / "skin.usdc")), Usd.Stage.Open(str(tmp / "wire.usdc"))
 

@@ -552,7 +552,8 @@ text_case("face_counts_sum_mismatch.usda", lambda l: put(
 
 # Curvenet spline indices.
 
-text_case("spline_index_out_of_range.usda", lambda l: edit_array(l, NET, "curvenet:splineIndices", 6, 18))
+text_case("spline_index_out_of_range.usda", lambda l: edit_array(
+    l, NET, "curvenet:splineIndices", 6, len(get(l, NET, "points"))))
 text_case("spline_index_negative.usda", lambda l: edit_array(l, NET, "curvenet:splineIndices", 6, -1))
 text_case("spline_indices_not_multiple_of_4.usda", lambda l: put(
     l, NET, "curvenet:splineIndices", Vt.IntArray(list(get(l, NET, "curvenet:splineIndices"))[:-1])))
@@ -639,11 +640,11 @@ text_case("ok_knots_far_from_surface.usda", _knots_far)
 
 
 def _duplicate_knots(layer):
-    """The top splines end on a copy of the ring's top knot (index 18, same position as 0)
-    instead of sharing index 0: two coincident, unmerged knots."""
+    """The top splines end on a copy of the ring's top knot (a new last point, at the position of
+    point 0) instead of sharing index 0: two coincident, unmerged knots."""
     points = list(get(layer, NET, "points"))
     put(layer, NET, "points", Vt.Vec3fArray(points + [points[0]]))
-    idx = [18 if i == 0 and s >= 16 else i for s, i in enumerate(get(layer, NET, "curvenet:splineIndices"))]
+    idx = [len(points) if i == 0 and s >= 16 else i for s, i in enumerate(get(layer, NET, "curvenet:splineIndices"))]
     put(layer, NET, "curvenet:splineIndices", Vt.IntArray(idx))
     for name in (JI, JW, "widths"):
         values = list(get(layer, NET, name))

@@ -1,6 +1,6 @@
+use crate::deformers::Bound;
 use crate::pose::{apply_adjustment, knot_rotation, SkelPose};
 use curvenet_deform::lbs;
-use curvenet_deform::wire::WireBinding;
 use curvenet_model::{AnimMap, DeformerMethod, Scene, SkelBinding};
 use curvenet_usd::{StageReader, UsdError};
 use glam::{DMat4, Vec3};
@@ -36,10 +36,11 @@ pub struct Evaluator {
     reader: StageReader,
     scene: Scene,
     anims: Vec<Option<(String, AnimMap)>>,
-    /// Per curvenet, its bound deformer (only the wire deformer exists so far).
-    wires: Vec<Option<WireBinding>>,
-    /// Per mesh, the curvenets in `wires` that deform it, in `curvenet:order` then path order.
-    mesh_wires: Vec<Vec<usize>>,
+    /// Per curvenet, its bound deformer.
+    deformers: Vec<Option<Bound>>,
+    /// Per mesh, the curvenets in `deformers` that deform it, in `curvenet:order` then path
+    /// order.
+    mesh_deformers: Vec<Vec<usize>>,
     warnings: Vec<String>,
 }
 
@@ -62,7 +63,6 @@ impl Evaluator {
                 }
             });
         }
-        let mut wires = Vec::with_capacity(scene.curvenets.len());
         // What composition had to leave out (a missing or unreadable sublayer, a broken
         // reference): a shot without its animation layer would otherwise bake a rest pose silently.
         let composition: Vec<String> = reader
@@ -83,39 +83,15 @@ impl Evaluator {
             })
             .collect();
         warnings.splice(0..0, composition);
-        for c in &scene.curvenets {
-            let Some(_) = &c.surface else {
-                if c.curvenet.deformer == DeformerMethod::Wire {
-                    return Err(UsdError::property(
-                        path,
-                        &c.path,
-                        "curvenet:surface",
-                        "names no mesh to deform",
-                    ));
-                }
-                wires.push(None);
-                continue;
-            };
-            wires.push(match c.curvenet.deformer {
-                DeformerMethod::Wire => Some(WireBinding::new(&c.curvenet).map_err(|e| wire_error(path, &c.path, &e))?),
-                DeformerMethod::Profile => {
-                    warnings.push(format!(
-                        "{}: {}: the profile deformer is not implemented yet; the mesh is skinned only",
-                        path.display(),
-                        c.path
-                    ));
-                    None
-                }
-            });
-        }
-        let mesh_wires = scene
+        let deformers = bind_deformers(&mut reader, &scene, path)?;
+        let mesh_deformers = scene
             .meshes
             .iter()
             .map(|m| {
                 scene
                     .curvenets_on(&m.path)
                     .into_iter()
-                    .filter(|&c| wires[c].is_some())
+                    .filter(|&c| deformers[c].is_some())
                     .collect()
             })
             .collect();
@@ -123,8 +99,8 @@ impl Evaluator {
             reader,
             scene,
             anims,
-            wires,
-            mesh_wires,
+            deformers,
+            mesh_deformers,
             warnings,
         })
     }
@@ -147,14 +123,14 @@ impl Evaluator {
     }
 
     /// The curvenets bound as deformers of mesh `m`, in evaluation order (found once, at open).
-    fn wires_on(&self, m: usize) -> &[usize] {
-        &self.mesh_wires[m]
+    fn deformers_on(&self, m: usize) -> &[usize] {
+        &self.mesh_deformers[m]
     }
 
     /// Prims whose points change over time, in a stable order (meshes, then curvenets).
     pub fn deformed(&self) -> Vec<Deformed> {
         let meshes = (0..self.scene.meshes.len())
-            .filter(|&m| self.scene.meshes[m].binding.is_some() || !self.wires_on(m).is_empty())
+            .filter(|&m| self.scene.meshes[m].binding.is_some() || !self.deformers_on(m).is_empty())
             .map(Deformed::Mesh);
         let nets = (0..self.scene.curvenets.len())
             .filter(|&c| {
@@ -165,32 +141,9 @@ impl Evaluator {
         meshes.chain(nets).collect()
     }
 
-    /// The frames to bake when none are given: the stage's authored range, else the span of the
-    /// animations' time samples, else nothing.
+    /// The frames to bake when none are given ([`default_frames`]).
     pub fn default_frames(&self) -> Result<Vec<f64>, UsdError> {
-        if self.reader.has_authored_time_range() {
-            let t = &self.scene.time;
-            if let Some(problem) = curvenet_model::frame_range_problem(t.start, t.end) {
-                let field = if t.start.is_finite() {
-                    "endTimeCode"
-                } else {
-                    "startTimeCode"
-                };
-                return Err(UsdError::metadata(self.reader.file(), field, problem));
-            }
-            return Ok(t.frames());
-        }
-        let mut lo = f64::INFINITY;
-        let mut hi = f64::NEG_INFINITY;
-        for a in &self.scene.animations {
-            for attr in ["translations", "rotations", "scales"] {
-                for t in self.reader.sample_times(&a.path, attr)? {
-                    lo = lo.min(t);
-                    hi = hi.max(t);
-                }
-            }
-        }
-        Ok(curvenet_model::frames_between(lo.floor(), hi.ceil()))
+        default_frames(&self.reader, &self.scene)
     }
 
     /// Checks the stage's playback rate, which every baked layer repeats.
@@ -352,7 +305,7 @@ impl Evaluator {
         let mut nets: Vec<Option<PosedNet>> =
             (0..self.scene.curvenets.len()).map(|_| None).collect();
         let needed: Vec<usize> = (0..self.scene.curvenets.len())
-            .filter(|&c| self.wires[c].is_some() || deformed.contains(&Deformed::Curvenet(c)))
+            .filter(|&c| self.deformers[c].is_some() || deformed.contains(&Deformed::Curvenet(c)))
             .collect();
         for c in needed {
             nets[c] = Some(self.pose_curvenet(c, &mut poses, time)?);
@@ -413,24 +366,35 @@ impl Evaluator {
             _ => (mesh.mesh.points.clone(), None),
         };
         let world_to_mesh = to_world.inverse();
-        let wires = self.wires_on(m).to_vec();
-        for &c in &wires {
-            let (Some(wire), Some(net)) = (&self.wires[c], &nets[c]) else {
+        let deformers = self.deformers_on(m).to_vec();
+        for &c in &deformers {
+            let (Some(bound), Some(net)) = (&self.deformers[c], &nets[c]) else {
                 continue;
             };
-            // The wire works in the mesh's space: bring the curvenet's poses there.
+            // The deformers work in the mesh's space: bring the curvenet's poses there.
             let xf = world_to_mesh * net.to_world;
             let into = |p: &[Vec3]| -> Vec<Vec3> {
                 p.iter()
                     .map(|q| xf.transform_point3(q.as_dvec3()).as_vec3())
                     .collect()
             };
-            wire.deform(&into(&net.base), &into(&net.deformed), &mut points)
+            let prim = &self.scene.curvenets[c];
+            bound
+                .apply(
+                    &prim.curvenet,
+                    &into(&net.base),
+                    &into(&net.deformed),
+                    &mut points,
+                )
                 .map_err(|e| {
-                    UsdError::prim(self.reader.file(), &self.scene.curvenets[c].path, e)
+                    UsdError::prim(
+                        self.reader.file(),
+                        &prim.path,
+                        format!("{e} at time {time}"),
+                    )
                 })?;
         }
-        if !wires.is_empty() && normals.is_some() {
+        if !deformers.is_empty() && normals.is_some() {
             // Skinned normals no longer describe a surface the curvenets reshaped: recompute
             // them from the deformed points.
             let mesh = &self.scene.meshes[m];
@@ -451,23 +415,72 @@ impl Evaluator {
     }
 }
 
-/// A wire binding error in `prim.property: message` form, the property being the attribute the
-/// message starts with.
-fn wire_error(file: &Path, prim: &str, e: &curvenet_deform::wire::WireError) -> UsdError {
-    let text = e.to_string();
-    match e.property() {
-        Some(prop) => {
-            let rest = text
-                .strip_prefix(prop)
-                .map(str::trim_start)
-                .unwrap_or(&text);
-            // "[3] = 0: …" keeps its element; "= 0: …" reads better as "is 0: …".
-            let rest = rest
-                .strip_prefix("= ")
-                .map(|r| format!("is {r}"))
-                .unwrap_or_else(|| rest.to_string());
-            UsdError::property(file, prim, prop, rest)
+/// The frames to bake when none are given: the stage's authored range, else the span of the
+/// animations' time samples, else nothing. Needs only the read scene, not a bound evaluator.
+pub fn default_frames(reader: &StageReader, scene: &Scene) -> Result<Vec<f64>, UsdError> {
+    if reader.has_authored_time_range() {
+        let t = &scene.time;
+        if let Some(problem) = curvenet_model::frame_range_problem(t.start, t.end) {
+            let field = if t.start.is_finite() {
+                "endTimeCode"
+            } else {
+                "startTimeCode"
+            };
+            return Err(UsdError::metadata(reader.file(), field, problem));
         }
-        None => UsdError::prim(file, prim, text),
+        return Ok(t.frames());
     }
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    for a in &scene.animations {
+        for attr in ["translations", "rotations", "scales"] {
+            for t in reader.sample_times(&a.path, attr)? {
+                lo = lo.min(t);
+                hi = hi.max(t);
+            }
+        }
+    }
+    Ok(curvenet_model::frames_between(lo.floor(), hi.ceil()))
+}
+
+/// Binds every curvenet's deformer to the mesh it names, once. A profile deformer is bound in
+/// the mesh's space with the transforms at the stage's start time (the drawn pose).
+fn bind_deformers(
+    reader: &mut StageReader,
+    scene: &Scene,
+    path: &Path,
+) -> Result<Vec<Option<Bound>>, UsdError> {
+    let mut out = Vec::with_capacity(scene.curvenets.len());
+    for c in &scene.curvenets {
+        let Some(surface) = &c.surface else {
+            if c.curvenet.deformer == DeformerMethod::Wire {
+                return Err(UsdError::property(
+                    path,
+                    &c.path,
+                    "curvenet:surface",
+                    "names no mesh to deform",
+                ));
+            }
+            out.push(None);
+            continue;
+        };
+        out.push(Some(match c.curvenet.deformer {
+            DeformerMethod::Wire => Bound::wire(path, &c.path, &c.curvenet)?,
+            DeformerMethod::Profile => {
+                let Some(mesh) = scene.meshes.iter().find(|m| &m.path == surface) else {
+                    return Err(UsdError::property(
+                        path,
+                        &c.path,
+                        "curvenet:surface",
+                        format!("names {surface}, which is not a mesh the stage defines"),
+                    ));
+                };
+                let t = scene.time.start;
+                let to_mesh = reader.local_to_world(surface, t)?.inverse()
+                    * reader.local_to_world(&c.path, t)?;
+                Bound::profile(path, &c.path, surface, &mesh.mesh, &c.curvenet, to_mesh)?
+            }
+        }));
+    }
+    Ok(out)
 }

@@ -9,8 +9,9 @@
 //! [`bake`] drives an evaluator over a frame range and writes the baked layer.
 
 pub mod bake;
+mod deformers;
 mod evaluator;
 mod pose;
 
 pub use curvenet_usd::UsdError;
-pub use evaluator::{Deformed, Evaluator, Frame};
+pub use evaluator::{default_frames, Deformed, Evaluator, Frame};

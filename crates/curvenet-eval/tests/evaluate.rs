@@ -64,11 +64,83 @@ fn cesium_man_evaluates_every_frame_and_moves() {
 
 #[test]
 fn rest_pose_leaves_the_arm_unchanged() {
-    // Frame 1 of the arm example animates every joint to its rest transform, and bind = rest.
-    let mut eval = Evaluator::open(&arm()).unwrap();
-    let rest = eval.scene().meshes[0].mesh.points.clone();
-    let p = mesh_points(&mut eval, 1.0);
-    assert!(max_dist(&p, &rest) <= 1e-6 * diagonal(&rest));
+    // Frame 1 of the arm example animates every joint to its rest transform, and bind = rest:
+    // skinning is the identity, and so is the profile deformer layered on it (its curvenet is
+    // posed as drawn). The profile's tolerance is that of the cut on a curved mesh.
+    for (shot, tolerance) in [("shot_skin.usda", 1e-6), ("shot.usda", 1e-4)] {
+        let mut eval = Evaluator::open(&repo().join("examples/arm").join(shot)).unwrap();
+        let rest = eval.scene().meshes[0].mesh.points.clone();
+        let p = mesh_points(&mut eval, 1.0);
+        let err = max_dist(&p, &rest) / diagonal(&rest);
+        eprintln!("{shot}: frame 1 is {err:.3e} D from rest");
+        assert!(err <= tolerance, "{shot}: {err:e} D");
+    }
+}
+
+/// A layer over the arm shot that sets the curvenet's envelope (and anything else in `extra`).
+fn arm_with(dir: &Path, name: &str, body: &str) -> PathBuf {
+    let layer = dir.join(name);
+    std::fs::write(
+        &layer,
+        format!(
+            "#usda 1.0\n(\n    subLayers = [@{}@]\n    startTimeCode = 1\n    endTimeCode = 48\n)\n\
+             over \"Arm\"\n{{\n    over \"ElbowNet\"\n    {{\n{body}\n    }}\n}}\n",
+            arm().display()
+        ),
+    )
+    .unwrap();
+    layer
+}
+
+#[test]
+fn the_profile_deformer_layers_on_skinning_scaled_by_its_envelope() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut skin = Evaluator::open(&repo().join("examples/arm/shot_skin.usda")).unwrap();
+    let mut full = Evaluator::open(&arm()).unwrap();
+    let half = arm_with(
+        dir.path(),
+        "half.usda",
+        "        float curvenet:envelope = 0.5",
+    );
+    let mut half = Evaluator::open(&half).unwrap();
+    let d = diagonal(&skin.scene().meshes[0].mesh.points);
+    for t in [12.0, 24.0, 36.0] {
+        let (s, f, h) = (
+            mesh_points(&mut skin, t),
+            mesh_points(&mut full, t),
+            mesh_points(&mut half, t),
+        );
+        assert!(f.iter().all(|p| p.is_finite()));
+        // The elbow bends: the curvenet reshapes the skinned arm...
+        assert!(max_dist(&s, &f) > 1e-3 * d, "frame {t}");
+        // ...and half the envelope is half the way.
+        let midway: Vec<Vec3> = s.iter().zip(&f).map(|(a, b)| (*a + *b) * 0.5).collect();
+        assert!(max_dist(&h, &midway) < 1e-6 * d, "frame {t}");
+    }
+}
+
+#[test]
+fn a_profile_curvenet_that_cannot_bind_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    // Every control point lifted 5 units off the 0.5-unit-wide arm.
+    let eval = Evaluator::open(&arm()).unwrap();
+    let points: Vec<String> = eval.scene().curvenets[0]
+        .curvenet
+        .points
+        .iter()
+        .map(|p| format!("({}, {}, {})", p.x, p.y + 5.0, p.z))
+        .collect();
+    let far = arm_with(
+        dir.path(),
+        "far.usda",
+        &format!("        point3f[] points = [{}]", points.join(", ")),
+    );
+    let e = Evaluator::open(&far).err().unwrap().to_string();
+    assert!(
+        e.contains("far.usda") && e.contains("/Arm/ElbowNet.points") && e.contains("/Arm/Mesh"),
+        "{e}"
+    );
+    assert!(e.contains("cut:") && e.contains("from the surface"), "{e}");
 }
 
 #[test]

@@ -326,6 +326,19 @@ impl ProfileDeformer {
         &self.rest.positions
     }
 
+    /// The rest samples carried onto a mesh that earlier deformers moved to `incoming`: what the
+    /// `preceding` rest pose measures the posed samples against.
+    pub fn rest_samples_on(&self, incoming: &[Vec3]) -> Result<Vec<DVec3>, ProfileError> {
+        if incoming.len() != self.num_vertices {
+            return Err(ProfileError::InputLength {
+                what: "incoming points",
+                len: incoming.len(),
+                expected: self.num_vertices,
+            });
+        }
+        Ok(self.warped_rest(incoming)?.positions)
+    }
+
     /// Each sample's binding to the rest surface (p̆, its offset p̆ − q̆, islands).
     pub fn sample_bindings(&self) -> &[SampleBinding] {
         &self.samples

@@ -1,15 +1,16 @@
 //! `curvenet info`: what a stage holds, in rigging terms.
 
 use anyhow::Result;
-use curvenet_eval::Evaluator;
+use curvenet_usd::StageReader;
 use serde_json::json;
 use std::path::Path;
 use std::process::ExitCode;
 
 pub fn run(stage: &Path, as_json: bool) -> Result<ExitCode> {
-    let eval = Evaluator::open(stage)?;
-    let scene = eval.scene();
-    let frames = eval.default_frames()?;
+    // A report reads the stage; it binds no deformer (a rig that cannot bind is still described).
+    let mut reader = StageReader::open(stage)?;
+    let scene = &reader.read_scene()?;
+    let frames = curvenet_eval::default_frames(&reader, scene)?;
     let meshes: Vec<_> = scene
         .meshes
         .iter()
