@@ -3,8 +3,9 @@
 The arm is a capped-free cylinder along +x, 3 units long, skinned to a three-joint chain
 (shoulder, elbow, wrist). Its curvenet is a ring of four Bézier splines around the elbow plus two
 splines along the top of the arm that meet the ring at its top knot: a 4-valent intersection.
-Every control point is bound to the joints near it with the weights the mesh has there, so
-that, posed by the rig alone, the curvenet stays on the skinned surface. The curvenet runs between the mesh's edge loops (half a ring and
+Every knot is bound to the joints near it with the weights the mesh has there, and each tangent
+handle carries its knot's binding, so that handles follow their knot: posed by the rig alone, the
+curvenet moves as the skinned surface does at its knots. The curvenet runs between the mesh's edge loops (half a ring and
 half a side off them), as a rigger drawing freehand would leave it. Its profile deformer layers on
 skinning (`curvenet:restPose = "preceding"`).
 
@@ -162,8 +163,13 @@ def write_rig(path, mesh_points):
     nb = UsdSkel.BindingAPI.Apply(net_prim)
     nb.CreateSkeletonRel().SetTargets([Sdf.Path("/Arm/Skel")])
     idx, wts = [], []
+    knot_of = {}
+    for s in range(0, len(splines), 4):
+        a, ta, tb, b = splines[s:s + 4]
+        knot_of[ta], knot_of[tb] = a, b
     for i, p in enumerate(pool):
-        for j, w in influences(p[0]):
+        knot = pool[knot_of.get(i, i)]
+        for j, w in influences(knot[0]):
             idx.append(j)
             wts.append(w)
     nb.CreateJointIndicesPrimvar(False, 2).Set(idx)

@@ -76,6 +76,8 @@ CASES = [
     ("partly bound", scale_weights(0, 0.0), "partly-bound", "primvars:skel:jointWeights"),
     ("weights not normalised", scale_weights(3, 0.5), "weights-not-normalized", "primvars:skel:jointWeights"),
     ("overlap", copy_net, "overlapping-curvenets", "curvenet:surface"),
+    ("profile cannot bind", lambda s: attr(s, "curvenet:samplesPerSpline").Set(0), "profile-cannot-bind",
+     "curvenet:samplesPerSpline"),
     ("no surface", lambda s: s.GetPrimAtPath(NET).GetRelationship("curvenet:surface").ClearTargets(True), "no-surface", "curvenet:surface"),
 ]
 

@@ -38,6 +38,11 @@ def E(*needles, xfail=None):
     return Expect(needles, xfail)
 
 
+def last_line(name):
+    """The number of the last line of a corpus file: where a text cut mid-file stops parsing."""
+    return (CORPUS / name).read_bytes().rstrip(b"\n").count(b"\n") + 1
+
+
 # Every refused case: what the single stderr line must contain besides the file name.
 REFUSED = {
     # Files and formats.
@@ -46,7 +51,7 @@ REFUSED = {
     "empty.usda": E("is empty"),
     "empty.usdc": E("is empty"),
     "header_only.usda": E("no mesh"),
-    "truncated_mid_file.usda": E("cannot open as USD", "truncated_mid_file.usda:48:"),
+    "truncated_mid_file.usda": E("cannot open as USD", f"truncated_mid_file.usda:{last_line('truncated_mid_file.usda')}:"),
     "truncated_mid_prim.usda": E("cannot open as USD", "truncated_mid_prim.usda:30:"),
     "garbage_after_header.usda": E("cannot open as USD"),
     "binary_garbage.usda": E("cannot open as USD"),

@@ -5,10 +5,7 @@
 use curvenet_deform::wire::{WireBinding, WireError};
 use curvenet_geom::mesh::PolyMesh;
 use curvenet_model::Curvenet;
-use curvenet_profile::analysis::AnalysisError;
-use curvenet_profile::cut::CutError;
 use curvenet_profile::deformer::{DeformerOptions, ProfileDeformer, ProfileError};
-use curvenet_profile::sampling::SamplingError;
 use curvenet_usd::UsdError;
 use glam::{DMat4, Vec3};
 use std::path::Path;
@@ -84,25 +81,8 @@ impl Bound {
 /// A profile bind error naming the curvenet, the mesh, the stage that failed and, where the
 /// cause is one authored property, that property.
 fn profile_error(file: &Path, prim: &str, mesh: &str, e: &ProfileError) -> UsdError {
-    let property = match e {
-        ProfileError::Sampling(SamplingError::BadSamplesPerSpline(_)) => {
-            Some("curvenet:samplesPerSpline")
-        }
-        ProfileError::Analysis(AnalysisError::IndexOutOfRange { .. })
-        | ProfileError::Analysis(AnalysisError::DuplicateSpline { .. })
-        | ProfileError::Sampling(SamplingError::MissingSpline { .. }) => {
-            Some("curvenet:splineIndices")
-        }
-        ProfileError::Analysis(AnalysisError::NonFinitePoint { .. })
-        | ProfileError::Analysis(AnalysisError::ZeroLengthSpline { .. })
-        | ProfileError::Sampling(SamplingError::NonFinitePoint { .. })
-        | ProfileError::Sampling(SamplingError::ZeroLengthSpline { .. })
-        | ProfileError::Cut(CutError::TooFar { .. })
-        | ProfileError::Cut(CutError::NonFiniteSample { .. }) => Some("points"),
-        _ => None,
-    };
     let message = format!("the profile deformer cannot bind to {mesh}: {e}");
-    match property {
+    match e.property() {
         Some(p) => UsdError::property(file, prim, p, message),
         None => UsdError::prim(file, prim, message),
     }

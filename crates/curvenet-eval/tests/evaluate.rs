@@ -195,3 +195,54 @@ fn errors_name_the_file_and_the_reason() {
         "{e}"
     );
 }
+
+/// The deformed arm passes through its posed curvenet (the curves are what the profile deformer
+/// reproduces): much nearer than the skinned arm does where the rig's curves ask for a new shape.
+#[test]
+fn the_profiled_arm_follows_its_curvenet() {
+    let mut skin = Evaluator::open(&repo().join("examples/arm/shot_skin.usda")).unwrap();
+    let mut full = Evaluator::open(&arm()).unwrap();
+    let mesh = full.scene().meshes[0].mesh.clone();
+    let net = full.scene().curvenets[0].curvenet.clone();
+    let d = diagonal(&mesh.points);
+    for t in [1.0, 16.0, 24.0, 32.0] {
+        let frame = full.evaluate(t).unwrap();
+        let mut deformed = Vec::new();
+        let mut posed = Vec::new();
+        for (what, p, _) in frame.prims {
+            match what {
+                Deformed::Mesh(_) => deformed = p,
+                Deformed::Curvenet(_) => posed = p,
+            }
+        }
+        let skinned = mesh_points(&mut skin, t);
+        let distance = |points: &[Vec3]| {
+            let surface = curvenet_geom::Surface::new(&curvenet_geom::PolyMesh {
+                points: points.to_vec(),
+                ..mesh.clone()
+            })
+            .unwrap();
+            let mut worst = 0.0f32;
+            for s in 0..net.splines.len() {
+                let seg = net.segment(&posed, s);
+                for i in 0..=16 {
+                    let q = seg.eval(i as f32 / 16.0);
+                    worst = worst.max(surface.closest(q).unwrap().distance);
+                }
+            }
+            worst / d
+        };
+        let (ours, skinning) = (distance(&deformed), distance(&skinned));
+        eprintln!("frame {t}: curvenet within {ours:.3e} D of the profiled arm, {skinning:.3e} D of the skinned arm");
+        // At rest both are the curves' standing off the polygons (circles over chords); bent, the
+        // rig's curves leave the skinned surface and the profiled arm goes with them.
+        assert!(ours < 1e-2, "frame {t}: {ours:e} D");
+        assert!(ours <= skinning + 1e-4, "frame {t}");
+        if skinning > 1e-2 {
+            assert!(
+                ours < 0.25 * skinning,
+                "frame {t}: {ours:e} vs {skinning:e} D"
+            );
+        }
+    }
+}

@@ -3,8 +3,9 @@
 //! Reading goes through the same scene reader as the evaluator, in its collecting mode: a prim
 //! that would stop a bake is a finding here, and the rest of the stage is still checked.
 
-use curvenet_geom::{Aabb, CubicBezier, Surface};
-use curvenet_model::{CurvenetPrim, Influences, Scene};
+use curvenet_geom::{Aabb, CubicBezier, PolyMesh, Surface};
+use curvenet_model::{CurvenetPrim, DeformerMethod, Influences, Scene};
+use curvenet_profile::deformer::{DeformerOptions, ProfileDeformer};
 use curvenet_usd::{StageReader, UsdError};
 use glam::{DMat4, Vec3};
 use serde::Serialize;
@@ -205,7 +206,26 @@ fn check_curvenet(
             }
         }
     }
+    if out.is_empty() && net.deformer == DeformerMethod::Profile {
+        out.extend(profile_binds(c, &mesh.mesh, to_mesh));
+    }
     Ok(out)
+}
+
+/// Binds the profile deformer as a bake would: a curvenet it cannot cut the mesh along is a
+/// finding here rather than a failed bake later.
+fn profile_binds(c: &CurvenetPrim, mesh: &PolyMesh, to_mesh: DMat4) -> Option<Finding> {
+    let mut net = c.curvenet.clone();
+    for p in &mut net.points {
+        *p = to_mesh.transform_point3(p.as_dvec3()).as_vec3();
+    }
+    let e = ProfileDeformer::bind(mesh, &net, &DeformerOptions::default()).err()?;
+    Some(finding(
+        &c.path,
+        e.property(),
+        "profile-cannot-bind",
+        format!("the profile deformer cannot bind: {e}"),
+    ))
 }
 
 /// Points along every spline of a curvenet, in world space (for overlap tests).

@@ -1,47 +1,112 @@
-//! Times the whole profile deformer on a 148 × 148 quad grid (22 201 vertices, the size of the
-//! paper's Panda) with a cross-shaped curvenet: bind (surface + analysis + sampling + rest frames,
-//! then the cut), factor, and per-frame deform, beside the paper's figures (18-core Xeon, ms).
+//! The whole profile deformer at the paper's mesh sizes (Table 1: about 1.4k, 22k and 94k
+//! vertices), and the volume a twisted cylinder keeps (paper: 93 % at 90°, 81 % at 180°).
+//!
+//! Each size runs in a child process of its own so that its peak memory (VmHWM) is its own. The
+//! mesh is a capped quad cylinder (radius 1, height 4); the curvenet a lattice of five rings and
+//! six axial lines meeting at shared knots (3- and 4-valent intersections), drawn off the mesh's
+//! edges as a rigger drawing freehand would leave it, so the sample count grows with the
+//! resolution as the paper's does (5 samples per mean edge length of control polygon).
 //!
 //! `cargo run --ignore-rust-version --release -p curvenet-profile --example bench_profile`
+//! (`-- SIZE` runs one size: 1k, 22k or 94k; `-- twist` the volume test alone).
 
 use curvenet_geom::mesh::PolyMesh;
 use curvenet_model::{Basis, Curvenet};
 use curvenet_profile::deformer::{DeformerOptions, ProfileDeformer};
 use glam::{DQuat, DVec3, Vec3};
 use std::error::Error;
+use std::f64::consts::TAU;
+use std::process::Command;
 use std::time::{Duration, Instant};
 
-const N: usize = 148;
+const HEIGHT: f64 = 4.0;
 
-fn grid(n: usize) -> Result<PolyMesh, Box<dyn Error>> {
-    let mut points = Vec::with_capacity((n + 1) * (n + 1));
-    for j in 0..=n {
-        for i in 0..=n {
-            points.push(Vec3::new(i as f32 / n as f32, j as f32 / n as f32, 0.0));
+/// Ring heights of the benchmark curvenet.
+const HEIGHTS: [f64; 5] = [0.433, 1.251, 2.069, 2.887, 3.705];
+
+/// (name, sides around, rings along): 48 × 30, 192 × 116 and 400 × 235 side vertices.
+const SIZES: [(&str, usize, usize); 3] = [("1k", 48, 29), ("22k", 192, 115), ("94k", 400, 234)];
+
+/// A closed cylinder about z from 0 to HEIGHT: quads around, one polygon per cap.
+fn cylinder(around: usize, rings: usize) -> Result<PolyMesh, Box<dyn Error>> {
+    let mut points = Vec::with_capacity(around * (rings + 1));
+    for r in 0..=rings {
+        let z = HEIGHT * r as f64 / rings as f64;
+        for s in 0..around {
+            let a = TAU * s as f64 / around as f64;
+            points.push(Vec3::new(a.cos() as f32, a.sin() as f32, z as f32));
         }
     }
-    let id = |i: usize, j: usize| (j * (n + 1) + i) as i32;
+    let id = |r: usize, s: usize| (r * around + s % around) as i32;
     let (mut counts, mut indices) = (Vec::new(), Vec::new());
-    for j in 0..n {
-        for i in 0..n {
+    for r in 0..rings {
+        for s in 0..around {
             counts.push(4);
-            indices.extend([id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
+            indices.extend([id(r, s), id(r, s + 1), id(r + 1, s + 1), id(r + 1, s)]);
         }
     }
+    // Caps wound to face outwards.
+    counts.push(around as i32);
+    indices.extend((0..around).rev().map(|s| id(0, s)));
+    counts.push(around as i32);
+    indices.extend((0..around).map(|s| id(rings, s)));
     Ok(PolyMesh::new(points, &counts, &indices)?)
 }
 
-/// Four straight arms of length `arm` from `centre`.
-fn cross(centre: Vec3, arm: f32) -> Curvenet {
+fn on_cylinder(angle: f64, z: f64) -> Vec3 {
+    Vec3::new(angle.cos() as f32, angle.sin() as f32, z as f32)
+}
+
+/// Rings at `heights` crossed by `lines` axial lines (none for isolated rings), sharing a knot
+/// at every crossing. Angles and heights are offset from the mesh's vertex grid by irrational
+/// fractions so no sample lands on an edge.
+fn lattice(heights: &[f64], lines: usize) -> Curvenet {
     let mut cn = Curvenet::new(Basis::Bezier);
-    cn.points.push(centre);
-    for d in [Vec3::X, Vec3::Y, -Vec3::X, -Vec3::Y] {
-        let end = centre + d * arm;
-        let base = cn.points.len() as u32;
-        cn.points.push(centre.lerp(end, 1.0 / 3.0));
-        cn.points.push(centre.lerp(end, 2.0 / 3.0));
-        cn.points.push(end);
-        cn.splines.push([0, base, base + 1, base + 2]);
+    let phase = 0.1234 * TAU;
+    // Arcs per ring: one per line gap, or four quarter arcs for an isolated ring.
+    let arcs = lines.max(4);
+    let step = TAU / arcs as f64;
+    let k = 4.0 / 3.0 * (step / 4.0).tan();
+    let mut knot = vec![vec![0u32; arcs]; heights.len()];
+    for (r, &z) in heights.iter().enumerate() {
+        for (a, slot) in knot[r].iter_mut().enumerate() {
+            *slot = cn.points.len() as u32;
+            cn.points.push(on_cylinder(phase + step * a as f64, z));
+        }
+    }
+    let push = |cn: &mut Curvenet, a: u32, ha: Vec3, hb: Vec3, b: u32| {
+        let i = cn.points.len() as u32;
+        cn.points.extend([ha, hb]);
+        cn.splines.push([a, i, i + 1, b]);
+    };
+    for (r, &z) in heights.iter().enumerate() {
+        for a in 0..arcs {
+            let (a0, a1) = (phase + step * a as f64, phase + step * (a + 1) as f64);
+            let tangent = |t: f64| Vec3::new(-t.sin() as f32, t.cos() as f32, 0.0);
+            let (p0, p1) = (on_cylinder(a0, z), on_cylinder(a1, z));
+            let (i0, i1) = (knot[r][a], knot[r][(a + 1) % arcs]);
+            push(
+                &mut cn,
+                i0,
+                p0 + tangent(a0) * k as f32,
+                p1 - tangent(a1) * k as f32,
+                i1,
+            );
+        }
+    }
+    if lines > 0 {
+        for pair in knot.windows(2) {
+            for (&k0, &k1) in pair[0].iter().zip(&pair[1]) {
+                let (p0, p1) = (cn.points[k0 as usize], cn.points[k1 as usize]);
+                push(
+                    &mut cn,
+                    k0,
+                    p0.lerp(p1, 1.0 / 3.0),
+                    p0.lerp(p1, 2.0 / 3.0),
+                    k1,
+                );
+            }
+        }
     }
     cn
 }
@@ -50,75 +115,137 @@ fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
-fn main() -> Result<(), Box<dyn Error>> {
-    let mesh = grid(N)?;
-    let cell = 1.0 / N as f32;
-    let cn = cross(Vec3::new(0.5 + 0.37 * cell, 0.5 + 0.41 * cell, 0.0), 0.3);
+fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|kb| kb.parse::<f64>().ok())
+            })
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+/// Twists every control point about the axis by `angle` × its height fraction.
+fn twist(cn: &Curvenet, angle: f64) -> Vec<Vec3> {
+    cn.points
+        .iter()
+        .map(|p| {
+            let p = p.as_dvec3();
+            (DQuat::from_rotation_z(angle * p.z / HEIGHT) * p).as_vec3()
+        })
+        .collect()
+}
+
+/// A bend of the upper part about the x axis, growing with the frame.
+fn bend(cn: &Curvenet, f: usize) -> Vec<Vec3> {
+    let angle = 0.6 * (f as f64 / 20.0);
+    cn.points
+        .iter()
+        .map(|p| {
+            let p = p.as_dvec3();
+            let pivot = DVec3::new(0.0, 0.0, HEIGHT / 2.0);
+            let w = ((p.z - 1.5) / 1.0).clamp(0.0, 1.0);
+            (pivot + DQuat::from_rotation_x(angle * w) * (p - pivot)).as_vec3()
+        })
+        .collect()
+}
+
+fn run_size(name: &str, around: usize, rings: usize) -> Result<(), Box<dyn Error>> {
+    let mesh = cylinder(around, rings)?;
+    let cn = lattice(&HEIGHTS, 6);
     let t = Instant::now();
     let deformer = ProfileDeformer::bind(&mesh, &cn, &DeformerOptions::default())?;
-    let total_bind = t.elapsed();
+    let bind = t.elapsed();
     let r = deformer.bind_report();
-    let stats = deformer.solver().build_stats();
+    let mut out = vec![Vec3::ZERO; deformer.num_vertices()];
+    let frames = 20;
+    let (mut total, mut solve) = (Duration::ZERO, Duration::ZERO);
+    for f in 0..frames {
+        let report = deformer.deform(&bend(&cn, f), &mut out)?;
+        total += report.total;
+        solve += report.solve.harmonic + report.solve.poisson;
+    }
+    let n = frames as f64;
     println!(
-        "{} vertices, {} faces; {} samples, {} constraints, {} cut faces, {} unknowns",
+        "| {name} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.0} |",
         mesh.points.len(),
-        mesh.num_faces(),
         r.samples,
-        r.constraints,
-        r.cut_faces,
-        r.unknowns
-    );
-    println!(
-        "bind: analysis+sampling+frames {:.1} ms, cut {:.1} ms (analysis+sampling+cut {:.1} ms; paper cut 149.1)",
         ms(r.analysis),
         ms(r.cut),
-        ms(r.analysis + r.cut)
-    );
-    println!(
-        "factor: {:.1} ms (assembly {:.1}, symbolic {:.1}, numeric {:.1}; paper 97.8); bind total {:.1} ms",
         ms(r.factor),
-        ms(stats.assembly),
-        ms(stats.symbolic),
-        ms(stats.numeric),
-        ms(total_bind)
-    );
-
-    // A bend: the horizontal arms wrap onto a cylinder, then everything turns a little.
-    let x0 = f64::from(cn.points.first().map_or(0.5, |p| p.x));
-    let frames = 20;
-    let mut out = vec![Vec3::ZERO; deformer.num_vertices()];
-    let (mut total, mut constraints, mut harmonic, mut poisson) = (
-        Duration::ZERO,
-        Duration::ZERO,
-        Duration::ZERO,
-        Duration::ZERO,
-    );
-    for f in 0..frames {
-        let radius = 0.4 + 0.05 * f as f64;
-        let q = DQuat::from_rotation_z(0.02 * f as f64);
-        let posed: Vec<Vec3> = cn
-            .points
-            .iter()
-            .map(|p| {
-                let p = p.as_dvec3();
-                let a = (p.x - x0) / radius;
-                let w = DVec3::new(x0 + radius * a.sin(), p.y, radius * (1.0 - a.cos()));
-                (q * w).as_vec3()
-            })
-            .collect();
-        let report = deformer.deform(&posed, &mut out)?;
-        total += report.total;
-        constraints += report.constraints;
-        harmonic += report.solve.harmonic;
-        poisson += report.solve.poisson;
-    }
-    let n = f64::from(frames);
-    println!(
-        "deform: {:.2} ms per frame (constraints {:.2}, harmonic {:.2}, poisson {:.2}; paper solve 9.7)",
+        ms(bind),
+        ms(solve) / n,
         ms(total) / n,
-        ms(constraints) / n,
-        ms(harmonic) / n,
-        ms(poisson) / n
+        peak_rss_mb()
     );
     Ok(())
+}
+
+/// The enclosed volume of a closed mesh (divergence theorem over its fan triangles).
+fn volume(mesh: &PolyMesh, points: &[Vec3]) -> f64 {
+    let mut v = 0.0;
+    for face in mesh.faces() {
+        let Some(&first) = face.first() else { continue };
+        let a = points[first as usize].as_dvec3();
+        for w in face[1..].windows(2) {
+            let (b, c) = (
+                points[w[0] as usize].as_dvec3(),
+                points[w[1] as usize].as_dvec3(),
+            );
+            v += a.dot(b.cross(c)) / 6.0;
+        }
+    }
+    v
+}
+
+fn run_twist() -> Result<(), Box<dyn Error>> {
+    let mesh = cylinder(96, 96)?;
+    let rest = volume(&mesh, &mesh.points);
+    for (what, cn) in [
+        ("rings", lattice(&HEIGHTS, 0)),
+        ("lattice", lattice(&HEIGHTS, 6)),
+    ] {
+        let d = ProfileDeformer::bind(&mesh, &cn, &DeformerOptions::default())?;
+        let mut out = vec![Vec3::ZERO; mesh.points.len()];
+        let mut line = format!(
+            "twist, {what} curvenet ({} samples):",
+            d.bind_report().samples
+        );
+        for degrees in [90.0f64, 180.0] {
+            d.deform(&twist(&cn, degrees.to_radians()), &mut out)?;
+            line += &format!(
+                " {degrees}° keeps {:.1} %",
+                100.0 * volume(&mesh, &out) / rest
+            );
+        }
+        println!("{line} (paper: 93 % and 81 %)");
+    }
+    Ok(())
+}
+
+fn main() -> Result<(), Box<dyn Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if let Some(arg) = args.first() {
+        if arg == "twist" {
+            return run_twist();
+        }
+        let (name, around, rings) = SIZES
+            .iter()
+            .find(|(n, _, _)| n == arg)
+            .ok_or_else(|| format!("unknown size {arg}; one of 1k, 22k, 94k, twist"))?;
+        return run_size(name, *around, *rings);
+    }
+    println!("| mesh | vertices | samples | analysis ms | cut ms | factor ms | bind ms | solve ms/frame | frame ms | peak MB |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let me = std::env::current_exe()?;
+    for (name, _, _) in SIZES {
+        let status = Command::new(&me).arg(name).status()?;
+        if !status.success() {
+            return Err(format!("size {name} failed: {status}").into());
+        }
+    }
+    run_twist()
 }

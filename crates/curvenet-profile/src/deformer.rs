@@ -107,6 +107,24 @@ impl ProfileError {
             ProfileError::InputLength { .. } | ProfileError::ConstraintCount { .. } => "input",
         }
     }
+
+    /// The curvenet property (its USD schema name) whose value caused a bind error, where one
+    /// property is to blame.
+    pub fn property(&self) -> Option<&'static str> {
+        use crate::analysis::AnalysisError as A;
+        use crate::sampling::SamplingError as S;
+        match self {
+            ProfileError::Sampling(S::BadSamplesPerSpline(_)) => Some("curvenet:samplesPerSpline"),
+            ProfileError::Analysis(A::IndexOutOfRange { .. } | A::DuplicateSpline { .. })
+            | ProfileError::Sampling(S::MissingSpline { .. }) => Some("curvenet:splineIndices"),
+            ProfileError::Analysis(A::NonFinitePoint { .. } | A::ZeroLengthSpline { .. })
+            | ProfileError::Sampling(S::NonFinitePoint { .. } | S::ZeroLengthSpline { .. })
+            | ProfileError::Cut(CutError::TooFar { .. } | CutError::NonFiniteSample { .. }) => {
+                Some("points")
+            }
+            _ => None,
+        }
+    }
 }
 
 /// Bind-time settings.
