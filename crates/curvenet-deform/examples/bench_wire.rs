@@ -110,6 +110,7 @@ fn curvenet(pool: Vec<Vec3>, splines: Vec<[u32; 4]>, dropoff: f32) -> Curvenet {
             crossing_effect: 0.0,
             local_influence: 0.0,
         },
+        ..Curvenet::new(Basis::Bezier)
     }
 }
 

@@ -54,6 +54,7 @@
 //!         crossing_effect: 0.0,
 //!         local_influence: 0.0,
 //!     },
+//!     ..Curvenet::new(Basis::Bezier)
 //! };
 //! let binding = WireBinding::new(&curvenet)?;
 //! let lifted: Vec<Vec3> = pool.iter().map(|p| *p + Vec3::Y).collect();

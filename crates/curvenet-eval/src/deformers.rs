@@ -39,7 +39,11 @@ impl Bound {
         for p in &mut in_mesh.points {
             *p = to_mesh.transform_point3(p.as_dvec3()).as_vec3();
         }
-        ProfileDeformer::bind(mesh, &in_mesh, &DeformerOptions::default())
+        let options = DeformerOptions {
+            reach: f64::from(net.profile.dropoff_distance),
+            ..DeformerOptions::default()
+        };
+        ProfileDeformer::bind(mesh, &in_mesh, &options)
             .map(|d| Bound::Profile(Box::new(d)))
             .map_err(|e| profile_error(file, prim, mesh_path, &e))
     }

@@ -168,7 +168,8 @@ fn moving_the_skeleton_moves_the_mesh_rigidly() {
             .iter()
             .map(|p| motion.transform_point3(p.as_dvec3()).as_vec3())
             .collect();
-        assert!(max_dist(&b, &expected) <= 1e-5 * diagonal(&a), "frame {t}");
+        let err = max_dist(&b, &expected) / diagonal(&a);
+        assert!(err <= 1e-5, "frame {t}: {err:e} D");
     }
 }
 

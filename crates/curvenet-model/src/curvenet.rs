@@ -28,6 +28,14 @@ pub enum RestPose {
     Preceding,
 }
 
+/// The profile deformer's parameters (`curvenet:profile:*`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct ProfileParams {
+    /// How far the deformation reaches from the curves, in the mesh's units; 0 is no limit.
+    pub dropoff_distance: f32,
+}
+
 /// The wire deformer's parameters, with Maya's names and defaults.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(rename_all = "camelCase")]
@@ -73,6 +81,7 @@ pub struct Curvenet {
     /// How far a knot may be from the surface, relative to the mesh's bounding-box diagonal;
     /// 0 leaves it to the tool's default.
     pub surface_tolerance: f32,
+    pub profile: ProfileParams,
     pub wire: WireParams,
 }
 
@@ -90,6 +99,9 @@ impl Curvenet {
             order: 0,
             envelope: 1.0,
             surface_tolerance: 0.0,
+            profile: ProfileParams {
+                dropoff_distance: 0.0,
+            },
             wire: WireParams {
                 dropoff_distance: 1.0,
                 spline_dropoff_distances: Vec::new(),

@@ -9,7 +9,9 @@ pub mod influences;
 pub mod scene;
 pub mod skeleton;
 
-pub use curvenet::{Basis, Curvenet, CurvenetError, DeformerMethod, RestPose, WireParams};
+pub use curvenet::{
+    Basis, Curvenet, CurvenetError, DeformerMethod, ProfileParams, RestPose, WireParams,
+};
 pub use influences::{InfluenceError, Influences};
 pub use scene::{
     frame_range_problem, frames_between, AdjustmentPrim, AnimationPrim, CurvenetPrim, MeshPrim,

@@ -219,7 +219,11 @@ fn profile_binds(c: &CurvenetPrim, mesh: &PolyMesh, to_mesh: DMat4) -> Option<Fi
     for p in &mut net.points {
         *p = to_mesh.transform_point3(p.as_dvec3()).as_vec3();
     }
-    let e = ProfileDeformer::bind(mesh, &net, &DeformerOptions::default()).err()?;
+    let options = DeformerOptions {
+        reach: f64::from(net.profile.dropoff_distance),
+        ..DeformerOptions::default()
+    };
+    let e = ProfileDeformer::bind(mesh, &net, &options).err()?;
     Some(finding(
         &c.path,
         e.property(),

@@ -56,14 +56,17 @@ use glam::{DMat3, DVec3, Vec3};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 use warp::Anchor;
+use weld::Weld;
 
 #[cfg(test)]
 pub(crate) mod fixtures;
 #[cfg(test)]
 mod layer_tests;
+mod reach;
 #[cfg(test)]
 mod tests;
 pub mod warp;
+pub mod weld;
 
 /// Why a curvenet could not be bound to a mesh or a frame could not be deformed; the variant is
 /// the stage that failed.
@@ -132,6 +135,10 @@ impl ProfileError {
 pub struct DeformerOptions {
     pub bind: BindOptions,
     pub solve: SolveOptions,
+    /// How far the deformation reaches from the curves, in the mesh's units: vertices farther
+    /// from every rest sample keep their incoming positions ([`reach`]). 0: no limit, the
+    /// paper's behaviour (the whole component a curve touches follows the curvenet).
+    pub reach: f64,
 }
 
 /// Timings and sizes of [`ProfileDeformer::bind`].
@@ -148,6 +155,8 @@ pub struct BindReport {
     pub cut_faces: usize,
     pub unknowns: usize,
     pub held_vertices: usize,
+    /// Vertices beyond [`DeformerOptions::reach`], pinned to their incoming positions.
+    pub pinned_vertices: usize,
 }
 
 /// Timings of one [`ProfileDeformer::deform`].
@@ -190,9 +199,17 @@ pub struct ProfileDeformer {
     /// Where each cut corner sits, in [`crate::solve::CutMesh::corners`] order.
     corner_anchors: Vec<Anchor>,
     corner_rest: Vec<DVec3>,
+    /// Vertices pinned beyond the reach, in the order of their constraints (after the samples').
+    pins: Vec<u32>,
+    pin_rest: Vec<DVec3>,
     solver: ProfileSolver,
     workspace: Mutex<FrameWorkspace>,
+    /// Vertices of the (welded) mesh the deformer works on.
     num_vertices: usize,
+    /// Seams closed before binding ([`weld`]); `None` when no vertices coincide.
+    weld: Option<Weld>,
+    /// Vertices of the mesh as given, which [`ProfileDeformer::deform`] writes.
+    num_input_vertices: usize,
     report: BindReport,
 }
 
@@ -231,7 +248,24 @@ fn sample_tangents(sampling: &Sampling, positions: &[DVec3]) -> Vec<DVec3> {
 
 impl ProfileDeformer {
     /// Binds `curvenet` (its `points` are the projection pose, in the mesh's space) to `mesh`.
+    /// Vertices at one position (seams) are welded first ([`weld`]).
     pub fn bind(
+        mesh: &PolyMesh,
+        curvenet: &Curvenet,
+        options: &DeformerOptions,
+    ) -> Result<ProfileDeformer, ProfileError> {
+        match Weld::new(mesh) {
+            None => Self::bind_welded(mesh, curvenet, options),
+            Some((weld, welded)) => {
+                let mut d = Self::bind_welded(&welded, curvenet, options)?;
+                d.num_input_vertices = mesh.points.len();
+                d.weld = Some(weld);
+                Ok(d)
+            }
+        }
+    }
+
+    fn bind_welded(
         mesh: &PolyMesh,
         curvenet: &Curvenet,
         options: &DeformerOptions,
@@ -264,7 +298,7 @@ impl ProfileDeformer {
         })
         .map_err(ProfileError::Frames)?;
         let t1 = Instant::now();
-        let binding = cut::bind(mesh, &sampling, &rest_positions, &options.bind)
+        let mut binding = cut::bind(mesh, &sampling, &rest_positions, &options.bind)
             .map_err(ProfileError::Cut)?;
         if binding.cut.num_constraints != 2 * sampling.len()
             || binding.samples.len() != sampling.len()
@@ -274,6 +308,16 @@ impl ProfileDeformer {
                 samples: sampling.len(),
             });
         }
+        let far = reach::beyond(&mesh.points, &rest_positions, options.reach);
+        let pins = reach::pin(&mut binding.cut, &far);
+        let pin_rest = pins
+            .iter()
+            .map(|&v| {
+                mesh.points
+                    .get(v as usize)
+                    .map_or(DVec3::NAN, |p| p.as_dvec3())
+            })
+            .collect();
         let (sample_anchors, sample_anchor_normals) =
             sample_anchors(&binding.samples, &surface).map_err(ProfileError::Surface)?;
         let corner_anchors = binding
@@ -301,6 +345,7 @@ impl ProfileDeformer {
             cut_faces: binding.cut.num_faces(),
             unknowns: solver.num_unknowns(),
             held_vertices: solver.held_vertices().len(),
+            pinned_vertices: pins.len(),
         };
         let offsets = binding.samples.iter().map(|b| b.offset).collect();
         Ok(ProfileDeformer {
@@ -319,9 +364,13 @@ impl ProfileDeformer {
             sample_anchor_normals,
             corner_anchors,
             corner_rest,
+            pins,
+            pin_rest,
             solver,
             workspace: Mutex::new(workspace),
             num_vertices: mesh.points.len(),
+            weld: None,
+            num_input_vertices: mesh.points.len(),
             report,
         })
     }
@@ -347,14 +396,17 @@ impl ProfileDeformer {
     /// The rest samples carried onto a mesh that earlier deformers moved to `incoming`: what the
     /// `preceding` rest pose measures the posed samples against.
     pub fn rest_samples_on(&self, incoming: &[Vec3]) -> Result<Vec<DVec3>, ProfileError> {
-        if incoming.len() != self.num_vertices {
+        if incoming.len() != self.num_input_vertices {
             return Err(ProfileError::InputLength {
                 what: "incoming points",
                 len: incoming.len(),
-                expected: self.num_vertices,
+                expected: self.num_input_vertices,
             });
         }
-        Ok(self.warped_rest(incoming)?.positions)
+        match &self.weld {
+            Some(w) => Ok(self.warped_rest(&w.gather(incoming))?.positions),
+            None => Ok(self.warped_rest(incoming)?.positions),
+        }
     }
 
     /// Each sample's binding to the rest surface (p̆, its offset p̆ − q̆, islands).
@@ -370,9 +422,10 @@ impl ProfileDeformer {
         &self.solver
     }
 
-    /// The number of mesh vertices [`ProfileDeformer::deform`] writes.
+    /// The number of mesh vertices [`ProfileDeformer::deform`] writes (the mesh as given, before
+    /// welding).
     pub fn num_vertices(&self) -> usize {
-        self.num_vertices
+        self.num_input_vertices
     }
 
     /// The number of control points a posed pool must have.
@@ -559,20 +612,39 @@ impl ProfileDeformer {
             ("output positions", Some(out.len())),
             ("incoming points", layer.map(|(p, _)| p.len())),
         ] {
-            if let Some(len) = len.filter(|&l| l != self.num_vertices) {
+            if let Some(len) = len.filter(|&l| l != self.num_input_vertices) {
                 return Err(ProfileError::InputLength {
                     what,
                     len,
-                    expected: self.num_vertices,
+                    expected: self.num_input_vertices,
                 });
             }
         }
+        let gathered: Vec<Vec3>;
+        let layer = match (layer, &self.weld) {
+            (Some((incoming, mode)), Some(w)) => {
+                gathered = w.gather(incoming);
+                Some((&gathered[..], mode))
+            }
+            (layer, _) => layer,
+        };
         let posed = self.posed_samples(posed_pool)?;
         let warped = match layer {
             Some((incoming, RestMode::Preceding)) => Some(self.warped_rest(incoming)?),
             _ => None,
         };
-        let (f_c, x_c) = self.constraints_against(warped.as_ref().unwrap_or(&self.rest), &posed)?;
+        let (mut f_c, mut x_c) =
+            self.constraints_against(warped.as_ref().unwrap_or(&self.rest), &posed)?;
+        // Pinned vertices: the identity gradient and where they come in (or stand at rest).
+        f_c.extend(self.pins.iter().map(|_| DMat3::IDENTITY));
+        match layer {
+            Some((incoming, _)) => x_c.extend(self.pins.iter().map(|&v| {
+                incoming
+                    .get(v as usize)
+                    .map_or(DVec3::NAN, |p| p.as_dvec3())
+            })),
+            None => x_c.extend_from_slice(&self.pin_rest),
+        }
         let t1 = Instant::now();
         let vertices: Vec<DVec3>;
         let corners: Vec<DVec3>;
@@ -598,15 +670,23 @@ impl ProfileDeformer {
             .deform(&f_c, &x_c, rest, ws)
             .map_err(ProfileError::Solve)?;
         let positions = ws.positions();
-        if positions.len() != out.len() {
+        if positions.len() != self.num_vertices {
             return Err(ProfileError::InputLength {
                 what: "solver positions",
                 len: positions.len(),
-                expected: out.len(),
+                expected: self.num_vertices,
             });
         }
-        for (o, p) in out.iter_mut().zip(positions) {
-            *o = p.as_vec3();
+        match &self.weld {
+            Some(w) => {
+                let welded: Vec<Vec3> = positions.iter().map(|p| p.as_vec3()).collect();
+                w.scatter(&welded, out);
+            }
+            None => {
+                for (o, p) in out.iter_mut().zip(positions) {
+                    *o = p.as_vec3();
+                }
+            }
         }
         Ok(FrameReport {
             constraints: t1 - t0,

@@ -45,6 +45,7 @@ fn curvenet(points: Vec<Vec3>, splines: Vec<[u32; 4]>, wire: WireParams) -> Curv
         envelope: 1.0,
         surface_tolerance: 0.0,
         wire,
+        ..Curvenet::new(Basis::Bezier)
     }
 }
 

@@ -162,3 +162,60 @@ fn incoming_points_must_match_the_mesh() {
     assert_eq!(err.stage(), "input");
     assert!(err.to_string().contains("incoming points"), "{err}");
 }
+
+/// With a reach, vertices beyond it keep their incoming positions exactly, those near the
+/// curves still follow them, and the mesh in between stays in one piece.
+#[test]
+fn a_reach_pins_what_lies_beyond_it() {
+    let mesh = grid(20, Tess::Quads);
+    let dd = diagonal(&mesh);
+    let cn = cross(0.3);
+    let reach = 0.15;
+    let d = ProfileDeformer::bind(
+        &mesh,
+        &cn,
+        &DeformerOptions {
+            reach,
+            ..DeformerOptions::default()
+        },
+    )
+    .unwrap();
+    let free = bind(&mesh, &cn);
+    assert!(d.bind_report().pinned_vertices > mesh.points.len() / 4);
+    let posed = pose(&cn, wrap(0.5));
+    let samples = d.rest_samples().to_vec();
+    let far = |p: Vec3| samples.iter().all(|s| s.distance(p.as_dvec3()) > reach);
+    for (what, incoming) in [
+        ("rest", mesh.points.clone()),
+        ("moved", moved(&mesh.points, rigid())),
+    ] {
+        let out = layered(&d, &posed, &incoming, RestMode::Projection);
+        let unlimited = layered(&free, &posed, &incoming, RestMode::Projection);
+        let (mut pinned_moved, mut free_far_moved) = (0.0f64, 0.0f64);
+        for (i, p) in mesh.points.iter().enumerate() {
+            if far(*p) {
+                pinned_moved = pinned_moved.max(f64::from(out[i].distance(incoming[i])));
+                free_far_moved = free_far_moved.max(f64::from(unlimited[i].distance(incoming[i])));
+            }
+        }
+        eprintln!(
+            "{what}: beyond the reach, pinned vertices move {pinned_moved:e}, unlimited ones {:.3e} D",
+            free_far_moved / dd
+        );
+        assert_eq!(pinned_moved, 0.0, "{what}");
+        assert!(
+            free_far_moved > 1e-2 * dd,
+            "{what}: the reach is what holds them"
+        );
+    }
+    // Near the curves the pose still reaches the mesh: the curve reproduction is unchanged.
+    let mut a = vec![Vec3::ZERO; mesh.points.len()];
+    d.deform(&posed, &mut a).unwrap();
+    let near_moved = a
+        .iter()
+        .zip(&mesh.points)
+        .map(|(p, q)| f64::from(p.distance(*q)))
+        .fold(0.0, f64::max);
+    assert!(near_moved > 1e-2 * dd);
+    assert!(a.iter().all(|p| p.is_finite()));
+}

@@ -9,8 +9,8 @@ use crate::value::{self, typed};
 use curvenet_geom::PolyMesh;
 use curvenet_model::{
     AdjustmentPrim, AnimationPrim, Basis, Curvenet, CurvenetPrim, DeformerMethod, Influences,
-    MeshPrim, NormalsPrimvar, RestPose, Scene, SkelBinding, Skeleton, SkeletonPrim, Subdivision,
-    WireParams,
+    MeshPrim, NormalsPrimvar, ProfileParams, RestPose, Scene, SkelBinding, Skeleton, SkeletonPrim,
+    Subdivision, WireParams,
 };
 use curvenet_subdiv::{Boundary, Tags, TriangleRule};
 use glam::DMat4;
@@ -551,6 +551,19 @@ impl StageReader {
             order: self.schema_value(path, "curvenet:order", "int")?,
             envelope: f("curvenet:envelope")?,
             surface_tolerance: f("curvenet:surfaceTolerance")?,
+            profile: ProfileParams {
+                dropoff_distance: {
+                    let d = f("curvenet:profile:dropoffDistance")?;
+                    if d < 0.0 {
+                        return Err(self.err_prop(
+                            path,
+                            "curvenet:profile:dropoffDistance",
+                            format!("is {d}; it must be at least 0 (0: no limit)"),
+                        ));
+                    }
+                    d
+                },
+            },
             wire: WireParams {
                 dropoff_distance: f("curvenet:wire:dropoffDistance")?,
                 spline_dropoff_distances: floats("curvenet:wire:splineDropoffDistances")?,
