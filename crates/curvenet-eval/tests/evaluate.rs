@@ -66,14 +66,14 @@ fn cesium_man_evaluates_every_frame_and_moves() {
 fn rest_pose_leaves_the_arm_unchanged() {
     // Frame 1 of the arm example animates every joint to its rest transform, and bind = rest:
     // skinning is the identity, and so is the profile deformer layered on it (its curvenet is
-    // posed as drawn). The profile's tolerance is that of the cut on a curved mesh.
-    for (shot, tolerance) in [("shot_skin.usda", 1e-6), ("shot.usda", 1e-4)] {
+    // posed as drawn).
+    for shot in ["shot_skin.usda", "shot.usda"] {
         let mut eval = Evaluator::open(&repo().join("examples/arm").join(shot)).unwrap();
         let rest = eval.scene().meshes[0].mesh.points.clone();
         let p = mesh_points(&mut eval, 1.0);
         let err = max_dist(&p, &rest) / diagonal(&rest);
         eprintln!("{shot}: frame 1 is {err:.3e} D from rest");
-        assert!(err <= tolerance, "{shot}: {err:e} D");
+        assert!(err <= 1e-6, "{shot}: {err:e} D");
     }
 }
 

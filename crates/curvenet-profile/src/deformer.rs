@@ -205,11 +205,11 @@ pub struct ProfileDeformer {
     solver: ProfileSolver,
     workspace: Mutex<FrameWorkspace>,
     /// Vertices of the (welded) mesh the deformer works on.
-    num_vertices: usize,
+    num_welded: usize,
     /// Seams closed before binding ([`weld`]); `None` when no vertices coincide.
     weld: Option<Weld>,
     /// Vertices of the mesh as given, which [`ProfileDeformer::deform`] writes.
-    num_input_vertices: usize,
+    num_vertices: usize,
     report: BindReport,
 }
 
@@ -258,7 +258,7 @@ impl ProfileDeformer {
             None => Self::bind_welded(mesh, curvenet, options),
             Some((weld, welded)) => {
                 let mut d = Self::bind_welded(&welded, curvenet, options)?;
-                d.num_input_vertices = mesh.points.len();
+                d.num_vertices = mesh.points.len();
                 d.weld = Some(weld);
                 Ok(d)
             }
@@ -368,9 +368,9 @@ impl ProfileDeformer {
             pin_rest,
             solver,
             workspace: Mutex::new(workspace),
-            num_vertices: mesh.points.len(),
+            num_welded: mesh.points.len(),
             weld: None,
-            num_input_vertices: mesh.points.len(),
+            num_vertices: mesh.points.len(),
             report,
         })
     }
@@ -396,11 +396,11 @@ impl ProfileDeformer {
     /// The rest samples carried onto a mesh that earlier deformers moved to `incoming`: what the
     /// `preceding` rest pose measures the posed samples against.
     pub fn rest_samples_on(&self, incoming: &[Vec3]) -> Result<Vec<DVec3>, ProfileError> {
-        if incoming.len() != self.num_input_vertices {
+        if incoming.len() != self.num_vertices {
             return Err(ProfileError::InputLength {
                 what: "incoming points",
                 len: incoming.len(),
-                expected: self.num_input_vertices,
+                expected: self.num_vertices,
             });
         }
         match &self.weld {
@@ -425,7 +425,7 @@ impl ProfileDeformer {
     /// The number of mesh vertices [`ProfileDeformer::deform`] writes (the mesh as given, before
     /// welding).
     pub fn num_vertices(&self) -> usize {
-        self.num_input_vertices
+        self.num_vertices
     }
 
     /// The number of control points a posed pool must have.
@@ -526,7 +526,7 @@ impl ProfileDeformer {
             let surface = anchor.at(incoming).ok_or(ProfileError::InputLength {
                 what: "incoming points",
                 len: incoming.len(),
-                expected: self.num_vertices,
+                expected: self.num_welded,
             })?;
             let turn = warp::turn(
                 self.sample_anchor_normals
@@ -612,11 +612,11 @@ impl ProfileDeformer {
             ("output positions", Some(out.len())),
             ("incoming points", layer.map(|(p, _)| p.len())),
         ] {
-            if let Some(len) = len.filter(|&l| l != self.num_input_vertices) {
+            if let Some(len) = len.filter(|&l| l != self.num_vertices) {
                 return Err(ProfileError::InputLength {
                     what,
                     len,
-                    expected: self.num_input_vertices,
+                    expected: self.num_vertices,
                 });
             }
         }
@@ -670,11 +670,11 @@ impl ProfileDeformer {
             .deform(&f_c, &x_c, rest, ws)
             .map_err(ProfileError::Solve)?;
         let positions = ws.positions();
-        if positions.len() != self.num_vertices {
+        if positions.len() != self.num_welded {
             return Err(ProfileError::InputLength {
                 what: "solver positions",
                 len: positions.len(),
-                expected: self.num_vertices,
+                expected: self.num_welded,
             });
         }
         match &self.weld {
