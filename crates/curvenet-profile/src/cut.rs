@@ -523,11 +523,11 @@ pub fn bind(
             touched[f] = true;
         }
     }
-    let mut rebuilt: Vec<(usize, Vec<corners::Proto>)> = Vec::new();
+    let mut rebuilt: Vec<corners::Rebuilt> = Vec::with_capacity(topo.faces.len());
     let mut island = vec![false; n_samples];
     for (f, face) in topo.faces.iter().enumerate() {
         if !touched.get(f).copied().unwrap_or(false) {
-            rebuilt.push((f, corners::untouched(face)));
+            rebuilt.push(corners::Rebuilt::Untouched(f));
             continue;
         }
         let input = arrangement::FaceInput {
@@ -544,7 +544,7 @@ pub fn bind(
                 *slot = true;
             }
         }
-        rebuilt.extend(out.faces.into_iter().map(|c| (f, c)));
+        rebuilt.extend(out.faces.into_iter().map(|c| corners::Rebuilt::Cut(f, c)));
     }
     for (s, flag) in samples.iter_mut().zip(island) {
         s.island = flag;

@@ -42,27 +42,18 @@ pub(super) struct Proto {
     pub rest: DVec3,
 }
 
-/// The corners of a face no curve touches.
-pub(super) fn untouched(face: &FaceGeom) -> Vec<Proto> {
-    let m = face.len();
-    (0..m)
-        .map(|k| {
-            let at = |i: usize| Key::Vertex(face.verts.get(i % m).copied().unwrap_or(0));
-            Proto {
-                key: at(k),
-                prev: at(k + m - 1),
-                next: at(k + 1),
-                leave: None,
-                arrive: None,
-                rest: face.p3.get(k).copied().unwrap_or(DVec3::ZERO),
-            }
-        })
-        .collect()
+/// A face of the cut mesh, in input-face order.
+pub(super) enum Rebuilt {
+    /// Input face `0`, which no curve touches: its own vertex corners.
+    Untouched(usize),
+    /// A cut face of input face `0`.
+    Cut(usize, Vec<Proto>),
 }
 
 /// Settles every corner and assembles the cut mesh, the face origins and the corner locations.
+/// Only cut faces take part in the walks around curve points: every face holding one is cut.
 pub(super) fn resolve(
-    faces: Vec<(usize, Vec<Proto>)>,
+    faces: Vec<Rebuilt>,
     topo: &Topology,
     points: &Points,
     samples: &[SampleBinding],
@@ -71,12 +62,24 @@ pub(super) fn resolve(
     let mut protos = Vec::new();
     let mut origin_of = Vec::new();
     let mut face_origin = Vec::with_capacity(faces.len());
+    // Per cut-mesh face: its number of corners if it was cut, else `None`.
     let mut sizes = Vec::with_capacity(faces.len());
-    for (f, list) in faces {
-        face_origin.push(f);
-        sizes.push(list.len());
-        origin_of.extend(std::iter::repeat_n(f, list.len()));
-        protos.extend(list);
+    let mut total = 0usize;
+    for entry in faces {
+        match entry {
+            Rebuilt::Untouched(f) => {
+                face_origin.push(f);
+                sizes.push(None);
+                total += topo.face(f).map_or(0, FaceGeom::len);
+            }
+            Rebuilt::Cut(f, list) => {
+                face_origin.push(f);
+                sizes.push(Some(list.len()));
+                total += list.len();
+                origin_of.extend(std::iter::repeat_n(f, list.len()));
+                protos.extend(list);
+            }
+        }
     }
     let mut by_in: HashMap<(Key, Key), usize> = HashMap::with_capacity(protos.len());
     let mut by_out: HashMap<(Key, Key), usize> = HashMap::with_capacity(protos.len());
@@ -129,9 +132,25 @@ pub(super) fn resolve(
     };
 
     let mut cut = CutMesh::new(topo.points.clone(), 2 * n_samples);
-    let mut locations = Vec::with_capacity(n);
+    cut.corners.reserve(total);
+    cut.face_starts.reserve(face_origin.len());
+    let mut locations = Vec::with_capacity(total);
     let mut i = 0usize;
-    for (face, &size) in sizes.iter().enumerate() {
+    for (face, (&size, &f)) in sizes.iter().zip(&face_origin).enumerate() {
+        let Some(size) = size else {
+            let geom = topo.face(f).ok_or(CutError::Arrangement {
+                face: f,
+                what: "face out of range",
+            })?;
+            cut.push_face(
+                geom.verts
+                    .iter()
+                    .zip(&geom.p3)
+                    .map(|(&v, &p)| Corner::vertex(v, p)),
+            );
+            locations.extend(geom.verts.iter().map(|&v| SurfaceLocation::Vertex(v)));
+            continue;
+        };
         let mut corners = Vec::with_capacity(size);
         for _ in 0..size {
             let p = protos.get(i).ok_or(CutError::Arrangement {
