@@ -28,8 +28,8 @@ pub struct Corner {
     pub rest: DVec3,
     pub source: CornerSource,
     /// For a constrained corner sitting on input-mesh vertex v (the curvenet won there): `Some(v)`.
-    /// That vertex is then no unknown and its output is the mean of these corners' constraint
-    /// values. For a [`CornerSource::Vertex`] corner it must be `None` or name the same vertex.
+    /// That vertex is then no unknown and its output is the mean of these corners' values
+    /// (constraint interpolation plus F·offset). For a [`CornerSource::Vertex`] corner it must be `None` or name the same vertex.
     pub on_vertex: Option<u32>,
     /// For a constrained corner: its rest position minus the interpolation of its constraints'
     /// rest targets, (1 − t)·x̆_a + t·x̆_b. A corner between two samples (an edge crossing, a mesh
