@@ -6,6 +6,7 @@ use curvenet_deform::wire::{WireBinding, WireError};
 use curvenet_geom::mesh::PolyMesh;
 use curvenet_model::Curvenet;
 use curvenet_profile::deformer::{DeformerOptions, ProfileDeformer, ProfileError};
+use curvenet_profile::solve::SolveOptions;
 use curvenet_usd::UsdError;
 use glam::{DMat4, Vec3};
 use std::path::Path;
@@ -39,8 +40,15 @@ impl Bound {
         for p in &mut in_mesh.points {
             *p = to_mesh.transform_point3(p.as_dvec3()).as_vec3();
         }
+        // Frames are evaluated one after another (the stage is read on one thread), so the
+        // per-frame solve may use two cores: it splits its right-hand sides in two.
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(2));
         let options = DeformerOptions {
             reach: f64::from(net.profile.dropoff_distance),
+            solve: SolveOptions {
+                threads,
+                ..SolveOptions::default()
+            },
             ..DeformerOptions::default()
         };
         ProfileDeformer::bind(mesh, &in_mesh, &options)

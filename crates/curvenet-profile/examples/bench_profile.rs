@@ -169,8 +169,26 @@ fn run_size(name: &str, around: usize, rings: usize) -> Result<(), Box<dyn Error
         solve += report.solve.harmonic + report.solve.poisson;
     }
     let n = frames as f64;
+    // Peak memory of one bound deformer, before a second (two-thread) one is bound.
+    let peak = peak_rss_mb();
+    let two = ProfileDeformer::bind(
+        &mesh,
+        &cn,
+        &DeformerOptions {
+            solve: curvenet_profile::solve::SolveOptions {
+                threads: 2,
+                ..Default::default()
+            },
+            ..DeformerOptions::default()
+        },
+    )?;
+    let mut solve_two = Duration::ZERO;
+    for f in 0..frames {
+        let report = two.deform(&bend(&cn, f), &mut out)?;
+        solve_two += report.solve.harmonic + report.solve.poisson;
+    }
     println!(
-        "| {name} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.0} |",
+        "| {name} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.0} |",
         mesh.points.len(),
         r.samples,
         ms(r.analysis),
@@ -178,8 +196,22 @@ fn run_size(name: &str, around: usize, rings: usize) -> Result<(), Box<dyn Error
         ms(r.factor),
         ms(bind),
         ms(solve) / n,
+        ms(solve_two) / n,
         ms(total) / n,
-        peak_rss_mb()
+        peak
+    );
+    let b = deformer.solver().build_stats();
+    eprintln!(
+        "  {name}: factor = assembly {:.1} + symbolic {:.1} + numeric {:.1} ms; K nnz {}, factor nnz {}; \
+         {} cut faces, {} unknowns, {} constraints",
+        ms(b.assembly),
+        ms(b.symbolic),
+        ms(b.numeric),
+        b.k_nnz,
+        b.factor_nnz,
+        r.cut_faces,
+        r.unknowns,
+        r.constraints
     );
     Ok(())
 }
@@ -238,8 +270,8 @@ fn main() -> Result<(), Box<dyn Error>> {
             .ok_or_else(|| format!("unknown size {arg}; one of 1k, 22k, 94k, twist"))?;
         return run_size(name, *around, *rings);
     }
-    println!("| mesh | vertices | samples | analysis ms | cut ms | factor ms | bind ms | solve ms/frame | frame ms | peak MB |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| mesh | vertices | samples | analysis ms | cut ms | factor ms | bind ms | solve ms/frame | solve, 2 threads | frame ms | peak MB |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let me = std::env::current_exe()?;
     for (name, _, _) in SIZES {
         let status = Command::new(&me).arg(name).status()?;
