@@ -46,9 +46,7 @@ use crate::analysis::{self, AnalysisError, Topology};
 use crate::cut::{self, BindOptions, CutError, SampleBinding};
 use crate::frames::{self, smallest_rotation, FrameError, Frames, Side};
 use crate::sampling::{self, Sampling, SamplingError};
-use crate::solve::{
-    CornerSource, FrameStats, FrameWorkspace, ProfileSolver, RestPose, SolveError, SolveOptions,
-};
+use crate::solve::{FrameStats, FrameWorkspace, ProfileSolver, RestPose, SolveError, SolveOptions};
 use curvenet_geom::mesh::PolyMesh;
 use curvenet_geom::surface::{Surface, SurfaceError};
 use curvenet_model::{Curvenet, RestPose as RestMode};
@@ -136,7 +134,8 @@ pub struct DeformerOptions {
     pub bind: BindOptions,
     pub solve: SolveOptions,
     /// How far the deformation reaches from the curves, in the mesh's units: vertices farther
-    /// from every rest sample keep their incoming positions ([`reach`]). 0: no limit, the
+    /// from every rest sample keep their incoming positions (they are pinned as boundary values
+    /// of both solves). 0: no limit, the
     /// paper's behaviour (the whole component a curve touches follows the curvenet).
     pub reach: f64,
 }
@@ -194,7 +193,9 @@ pub struct ProfileDeformer {
     samples: Vec<SampleBinding>,
     /// Where each sample's surface point p̆ sits, for the `preceding` warp.
     sample_anchors: Vec<Anchor>,
-    /// The bind-time geometric normal of each sample anchor's triangle.
+    /// The fan triangle each sample projected into (its turn is the sample's), and that
+    /// triangle's bind-time geometric normal.
+    sample_triangles: Vec<Anchor>,
     sample_anchor_normals: Vec<DVec3>,
     /// Where each cut corner sits, in [`crate::solve::CutMesh::corners`] order.
     corner_anchors: Vec<Anchor>,
@@ -318,18 +319,26 @@ impl ProfileDeformer {
                     .map_or(DVec3::NAN, |p| p.as_dvec3())
             })
             .collect();
-        let (sample_anchors, sample_anchor_normals) =
-            sample_anchors(&binding.samples, &surface).map_err(ProfileError::Surface)?;
-        let corner_anchors = binding
-            .cut
-            .corners
+        let sample_anchors: Vec<Anchor> = binding
+            .samples
             .iter()
-            .map(|c| match (c.source, c.on_vertex) {
-                (CornerSource::Vertex(v), _) | (_, Some(v)) => Ok(Anchor::vertex(v)),
-                _ => Anchor::closest(&surface, c.rest),
-            })
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(ProfileError::Surface)?;
+            .map(|b| Anchor::from_location(&b.location))
+            .collect();
+        let (sample_triangles, sample_anchor_normals) =
+            sample_triangles(&binding.samples, &surface).map_err(ProfileError::Surface)?;
+        // Pinned corners (reach) stand on their vertex, as their location already says.
+        let corner_anchors: Vec<Anchor> = binding
+            .corner_locations
+            .iter()
+            .map(Anchor::from_location)
+            .collect();
+        if corner_anchors.len() != binding.cut.corners.len() {
+            return Err(ProfileError::InputLength {
+                what: "corner locations",
+                len: corner_anchors.len(),
+                expected: binding.cut.corners.len(),
+            });
+        }
         let corner_rest = binding.cut.corners.iter().map(|c| c.rest).collect();
         let t2 = Instant::now();
         let solver =
@@ -361,6 +370,7 @@ impl ProfileDeformer {
             },
             samples: binding.samples,
             sample_anchors,
+            sample_triangles,
             sample_anchor_normals,
             corner_anchors,
             corner_rest,
@@ -533,7 +543,10 @@ impl ProfileDeformer {
                     .get(k)
                     .copied()
                     .unwrap_or(DVec3::ZERO),
-                anchor.normal(incoming).unwrap_or(DVec3::ZERO),
+                self.sample_triangles
+                    .get(k)
+                    .and_then(|t| t.normal(incoming))
+                    .unwrap_or(DVec3::ZERO),
             );
             let offset = turn * self.rest.offsets.get(k).copied().unwrap_or(DVec3::ZERO);
             positions.push(surface - offset);
@@ -696,8 +709,8 @@ impl ProfileDeformer {
     }
 }
 
-/// Each sample's surface point as an anchor, with its triangle's bind-time normal.
-fn sample_anchors(
+/// The fan triangle each sample projected into, with its bind-time geometric normal.
+fn sample_triangles(
     samples: &[SampleBinding],
     surface: &Surface,
 ) -> Result<(Vec<Anchor>, Vec<DVec3>), SurfaceError> {

@@ -14,8 +14,10 @@
 //! * [`deformer`]: the per-frame pipeline — bind in the projection pose, then posed samples →
 //!   frames → gradients and offset-preserving targets → harmonic and Poisson steps.
 //!
-//! Not yet: the `preceding` rest pose (the solver takes a per-frame rest pose, nothing feeds it
-//! yet) and the evaluator's use of [`deformer::ProfileDeformer`].
+//! The deformer layers on a mesh that earlier deformers moved, from either rest pose: the drawn
+//! pose (`projection`) or the incoming mesh itself (`preceding`), whose surface the bound cut mesh
+//! and samples are carried onto every frame ([`deformer::warp`]). The evaluator (crate
+//! `curvenet-eval`) binds one per profile curvenet when a stage opens.
 
 pub mod analysis;
 pub mod cut;

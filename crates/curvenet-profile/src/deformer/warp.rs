@@ -8,6 +8,7 @@
 //! A sample's offset from the surface (q̆ − p̆, usually tiny) turns with the triangle it sits on,
 //! by the smallest rotation between that triangle's bind-time and incoming normals.
 
+use crate::cut::SurfaceLocation;
 use crate::frames::smallest_rotation;
 use curvenet_geom::surface::{Surface, SurfaceError};
 use glam::{DMat3, DVec3, Vec3};
@@ -26,6 +27,25 @@ impl Anchor {
         Anchor {
             vertices: [v; 3],
             weights: [1.0, 0.0, 0.0],
+        }
+    }
+
+    /// The same point as a cut-cell location (vertex, edge point or face point).
+    pub fn from_location(location: &SurfaceLocation) -> Anchor {
+        match *location {
+            SurfaceLocation::Vertex(v) => Anchor::vertex(v),
+            SurfaceLocation::Edge { edge, s } => Anchor {
+                vertices: [edge[0], edge[1], edge[1]],
+                weights: [1.0 - s, s, 0.0],
+            },
+            SurfaceLocation::Face {
+                vertices,
+                barycentric,
+                ..
+            } => Anchor {
+                vertices,
+                weights: barycentric,
+            },
         }
     }
 
