@@ -17,6 +17,7 @@ Examples:
   curvenet create shot.usda /Arm/Net --mesh /Arm/Mesh --layer rig_arms.usda
   curvenet draw shot.usda /Arm/Net --from 0.6,0.25,0 --to 1.5,0.25,0 --layer rig_arms.usda
   curvenet bind shot.usda /Arm/Net --knots 0,1 --joint shoulder/elbow --layer rig_arms.usda
+  curvenet refine examples/arm/shot.usda --level 2 -o out/arm_level2.usdc   (opensubdiv build)
 
 Exit codes: 0 success, 1 bad input or a failed operation, 2 bad command line.";
 
@@ -104,6 +105,26 @@ git config diff.curvenet.command 'curvenet diff'\n  echo 'rig*.usda diff=curvene
         #[arg(long)]
         json: bool,
     },
+    /// Refine meshes uniformly to a level (a denser cage of the same limit surface) and write a
+    /// layer over the stage. Needs the `opensubdiv` build.
+    #[command(after_help = refine::HELP)]
+    Refine {
+        /// The stage to refine (.usda, .usdc, .usd or .usdz).
+        stage: PathBuf,
+        /// Refinement level: each level splits every quad into 4 (an n-gon into n quads first).
+        #[arg(long)]
+        level: u32,
+        /// The refined layer to write (.usda or .usdc); never the input.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// A Mesh prim to refine (repeatable; default: every mesh whose subdivisionScheme
+        /// subdivides).
+        #[arg(long = "mesh", value_name = "PRIM")]
+        meshes: Vec<String>,
+        /// Print a JSON report on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     #[command(flatten)]
     Edit(edit::EditCommand),
 }
@@ -178,6 +199,13 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 ExitCode::from(1)
             })
         }
+        Command::Refine {
+            stage,
+            level,
+            output,
+            meshes,
+            json,
+        } => refine::run(&stage, level, &output, &meshes, json),
         Command::Edit(cmd) => edit::run(cmd),
     }
 }
@@ -251,4 +279,5 @@ fn run_bake(
 
 mod edit;
 mod info;
+mod refine;
 mod value;

@@ -6,6 +6,8 @@
 //!
 //! * [`refine_uniform`]: the cage refined N times (topology, positions, and the refined crease
 //!   sharpness, so the refined mesh has the same limit surface);
+//! * [`Refinement`]: the same, keeping the refiner so that per-vertex data (primvars), per-face
+//!   data and skinning influences follow the points;
 //! * [`LimitSurface`]: closest point, normal and (patch face, u, v) on the limit surface, and a
 //!   [`Surface`] whose closest points land on it, for the authoring operations;
 //! * [`authoring_surface`]: the surface to draw on for a mesh, whatever its scheme.
@@ -23,6 +25,7 @@ mod limit;
 mod limit_off;
 #[cfg(feature = "opensubdiv")]
 mod osd;
+mod refine;
 pub mod shapes;
 mod tags;
 
@@ -30,6 +33,7 @@ mod tags;
 pub use limit::LimitSurface;
 #[cfg(not(feature = "opensubdiv"))]
 pub use limit_off::LimitSurface;
+pub use refine::{RefinedInfluences, Refinement};
 pub use tags::{
     Boundary, Corner, CreaseEdge, Scheme, SubdivMesh, TagArray, TagError, Tags, TriangleRule,
     INFINITELY_SHARP,
@@ -70,6 +74,8 @@ pub enum SubdivError {
     LevelTooDeep(u32),
     #[error("the limit surface could not be evaluated on patch {face}")]
     Evaluation { face: usize },
+    #[error("the data has {actual} values; the mesh needs {expected}")]
+    DataLength { expected: usize, actual: usize },
     #[error("OpenSubdiv: {0}")]
     OpenSubdiv(String),
 }
@@ -175,3 +181,6 @@ mod tests;
 #[cfg(test)]
 #[cfg(not(feature = "opensubdiv"))]
 mod tests_off;
+#[cfg(test)]
+#[cfg(feature = "opensubdiv")]
+mod tests_refine;

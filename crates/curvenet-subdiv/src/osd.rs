@@ -175,28 +175,26 @@ fn level_tags(level: &TopologyLevel<'_>, tags: &Tags) -> Tags {
     }
 }
 
-/// Refines `m` uniformly `level` times; also returns the cage face each refined face lies in.
-pub(crate) fn refine_uniform(
+/// Refines `m` uniformly `level` times: the refiner (kept to refine more vertex data over the
+/// same topology), the refined mesh, and the cage face each refined face lies in.
+pub(crate) fn refine(
     m: &SubdivMesh,
     level: u32,
-) -> Result<(SubdivMesh, Vec<u32>), SubdivError> {
+) -> Result<(TopologyRefiner, SubdivMesh, Vec<u32>), SubdivError> {
     let mut refiner = refiner(m)?;
     if level == 0 {
-        return Ok((m.clone(), (0..m.mesh.face_counts.len() as u32).collect()));
+        let faces = (0..m.mesh.face_counts.len() as u32).collect();
+        return Ok((refiner, m.clone(), faces));
     }
     refiner.refine_uniform(UniformRefinementOptions {
         refinement_level: level as usize,
         order_vertices_from_faces_first: true,
         full_topology_in_last_level: true,
     });
-    let primvars =
-        PrimvarRefiner::new(&refiner).map_err(|e| SubdivError::OpenSubdiv(e.to_string()))?;
-    let mut points: Vec<f32> = m.mesh.points.iter().flat_map(|p| p.to_array()).collect();
+    let cage: Vec<f32> = m.mesh.points.iter().flat_map(|p| p.to_array()).collect();
+    let points = interpolate(&refiner, level, 3, cage, false)?;
     let mut cage_faces: Vec<u32> = (0..m.mesh.face_counts.len() as u32).collect();
     for l in 1..=level as usize {
-        points = primvars.interpolate(l, 3, &points).ok_or_else(|| {
-            SubdivError::OpenSubdiv(format!("refinement stopped before level {l}"))
-        })?;
         let lv = refiner
             .level(l)
             .ok_or_else(|| SubdivError::OpenSubdiv(format!("no refined level {l}")))?;
@@ -215,5 +213,41 @@ pub(crate) fn refine_uniform(
         scheme: m.scheme,
         tags: level_tags(&last, &m.tags),
     };
+    Ok((refiner, refined, cage_faces))
+}
+
+/// Per-vertex data (`width` floats per cage vertex) carried through every level of `refiner`
+/// up to `level`: with the scheme's vertex weights, or with `varying` the linear ones (what
+/// USD's `varying` interpolation means).
+pub(crate) fn interpolate(
+    refiner: &TopologyRefiner,
+    level: u32,
+    width: usize,
+    mut data: Vec<f32>,
+    varying: bool,
+) -> Result<Vec<f32>, SubdivError> {
+    if level == 0 || width == 0 {
+        return Ok(data);
+    }
+    let primvars =
+        PrimvarRefiner::new(refiner).map_err(|e| SubdivError::OpenSubdiv(e.to_string()))?;
+    for l in 1..=level as usize {
+        let step = match varying {
+            false => primvars.interpolate(l, width, &data),
+            true => primvars.interpolate_varying(l, width, &data),
+        };
+        data = step.ok_or_else(|| {
+            SubdivError::OpenSubdiv(format!("refinement stopped before level {l}"))
+        })?;
+    }
+    Ok(data)
+}
+
+/// [`refine`] without the refiner.
+pub(crate) fn refine_uniform(
+    m: &SubdivMesh,
+    level: u32,
+) -> Result<(SubdivMesh, Vec<u32>), SubdivError> {
+    let (_, refined, cage_faces) = refine(m, level)?;
     Ok((refined, cage_faces))
 }

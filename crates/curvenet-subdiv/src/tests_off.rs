@@ -19,6 +19,10 @@ fn limit_and_refinement_say_the_build_lacks_opensubdiv() {
         refine_uniform(&cube(), 2).unwrap_err(),
         SubdivError::NotBuilt
     );
+    assert_eq!(
+        Refinement::new(&cube(), 1).unwrap_err(),
+        SubdivError::NotBuilt
+    );
 }
 
 #[test]

@@ -5,6 +5,7 @@
 //! * [`schema`]: the curvenet schema's fallback values, read from the same generated schema file
 //!   that Pixar's USD loads as a plugin, so there is one source of truth.
 //! * [`bake`]: writing baked layers (sublayer the input, `over` specs with time samples).
+//! * [`refine`]: writing a uniformly refined layer (a denser cage of the same limit surface).
 //! * [`rig`]: editing one rig layer: curvenet specs and their UsdSkel bindings.
 //! * [`write`]: atomic, buffered layer output.
 //! * [`value`]: converting USD values to the project's types and to JSON, with errors that name
@@ -15,6 +16,7 @@
 pub mod bake;
 pub mod error;
 pub mod read;
+pub mod refine;
 pub mod rig;
 pub mod schema;
 pub mod value;
