@@ -2,13 +2,14 @@
 //! vertices), and the volume a twisted cylinder keeps (paper: 93 % at 90°, 81 % at 180°).
 //!
 //! Each size runs in a child process of its own so that its peak memory (VmHWM) is its own. The
-//! mesh is a capped quad cylinder (radius 1, height 4); the curvenet a lattice of five rings and
+//! mesh is a closed quad cylinder (radius 1, height 4, triangle-fan caps); the curvenet a lattice of five rings and
 //! six axial lines meeting at shared knots (3- and 4-valent intersections), drawn off the mesh's
 //! edges as a rigger drawing freehand would leave it, so the sample count grows with the
 //! resolution as the paper's does (5 samples per mean edge length of control polygon).
 //!
 //! `cargo run --ignore-rust-version --release -p curvenet-profile --example bench_profile`
-//! (`-- SIZE` runs one size: 1k, 22k or 94k; `-- twist` the volume test alone).
+//! (`-- SIZE` runs one size: 1k, 22k or 94k; `-- twist` the volume test alone; `-- bind` one 94k
+//! bind, for profilers).
 
 use curvenet_geom::mesh::PolyMesh;
 use curvenet_model::{Basis, Curvenet};
@@ -27,7 +28,7 @@ const HEIGHTS: [f64; 5] = [0.433, 1.251, 2.069, 2.887, 3.705];
 /// (name, sides around, rings along): 48 × 30, 192 × 116 and 400 × 235 side vertices.
 const SIZES: [(&str, usize, usize); 3] = [("1k", 48, 29), ("22k", 192, 115), ("94k", 400, 234)];
 
-/// A closed cylinder about z from 0 to HEIGHT: quads around, one polygon per cap.
+/// A closed cylinder about z from 0 to HEIGHT: quads around, triangle fans for the caps.
 fn cylinder(around: usize, rings: usize) -> Result<PolyMesh, Box<dyn Error>> {
     let mut points = Vec::with_capacity(around * (rings + 1));
     for r in 0..=rings {
@@ -45,11 +46,17 @@ fn cylinder(around: usize, rings: usize) -> Result<PolyMesh, Box<dyn Error>> {
             indices.extend([id(r, s), id(r, s + 1), id(r + 1, s + 1), id(r + 1, s)]);
         }
     }
-    // Caps wound to face outwards.
-    counts.push(around as i32);
-    indices.extend((0..around).rev().map(|s| id(0, s)));
-    counts.push(around as i32);
-    indices.extend((0..around).map(|s| id(rings, s)));
+    // Caps as triangle fans about a centre vertex, wound to face outwards (one n-gon each would
+    // couple every cap vertex with every other in K).
+    for (centre, r, flip) in [(0.0f32, 0, true), (HEIGHT as f32, rings, false)] {
+        let c = points.len() as i32;
+        points.push(Vec3::new(0.0, 0.0, centre));
+        for s in 0..around {
+            let (a, b) = (id(r, s), id(r, s + 1));
+            counts.push(3);
+            indices.extend(if flip { [c, b, a] } else { [c, a, b] });
+        }
+    }
     Ok(PolyMesh::new(points, &counts, &indices)?)
 }
 
@@ -263,6 +270,17 @@ fn main() -> Result<(), Box<dyn Error>> {
     if let Some(arg) = args.first() {
         if arg == "twist" {
             return run_twist();
+        }
+        if arg == "bind" {
+            // One 94k bind and nothing else: for instruction-counting profilers.
+            let (_, around, rings) = SIZES[2];
+            let d = ProfileDeformer::bind(
+                &cylinder(around, rings)?,
+                &lattice(&HEIGHTS, 6),
+                &DeformerOptions::default(),
+            )?;
+            println!("{:?}", d.bind_report());
+            return Ok(());
         }
         let (name, around, rings) = SIZES
             .iter()

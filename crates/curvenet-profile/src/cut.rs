@@ -93,6 +93,8 @@ pub const EDGE_PATH_TURN: f64 = std::f64::consts::FRAC_PI_4;
 pub enum CutError {
     #[error(transparent)]
     Surface(#[from] SurfaceError),
+    #[error("the surface given is not the mesh's")]
+    SurfaceMismatch,
     #[error("{got} sample positions for {expected} samples")]
     PositionCount { got: usize, expected: usize },
     #[error("max_distance_ratio = {0}: must be finite and at least 0")]
@@ -332,11 +334,25 @@ pub fn bind(
     positions: &[DVec3],
     options: &BindOptions,
 ) -> Result<Binding, CutError> {
+    bind_on(mesh, &Surface::new(mesh)?, sampling, positions, options)
+}
+
+/// As [`bind`], projecting onto `surface`, which must be [`Surface::new`] of `mesh` (a caller
+/// that has one already saves building its BVH twice).
+pub fn bind_on(
+    mesh: &PolyMesh,
+    surface: &Surface,
+    sampling: &Sampling,
+    positions: &[DVec3],
+    options: &BindOptions,
+) -> Result<Binding, CutError> {
     let ratio = options.max_distance_ratio;
     if !(ratio.is_finite() && ratio >= 0.0) {
         return Err(CutError::BadOptions(ratio));
     }
-    let surface = Surface::new(mesh)?;
+    if surface.points().len() != mesh.points.len() || surface.num_faces() != mesh.num_faces() {
+        return Err(CutError::SurfaceMismatch);
+    }
     let n_samples = sampling.len();
     if positions.len() != n_samples {
         return Err(CutError::PositionCount {

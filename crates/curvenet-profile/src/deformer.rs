@@ -299,7 +299,7 @@ impl ProfileDeformer {
         })
         .map_err(ProfileError::Frames)?;
         let t1 = Instant::now();
-        let mut binding = cut::bind(mesh, &sampling, &rest_positions, &options.bind)
+        let mut binding = cut::bind_on(mesh, &surface, &sampling, &rest_positions, &options.bind)
             .map_err(ProfileError::Cut)?;
         if binding.cut.num_constraints != 2 * sampling.len()
             || binding.samples.len() != sampling.len()

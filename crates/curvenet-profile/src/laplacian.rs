@@ -29,7 +29,7 @@
 //! refused with [`LaplacianError::Degenerate`]. [`edge_laplacian`] is the fallback the solver uses
 //! for such faces: λDᵀD, the part of L that survives without a tangent plane.
 
-use glam::DVec3;
+use glam::{DMat3, DVec3};
 
 /// The weight of the stabilising term recommended by the paper.
 pub const DEFAULT_LAMBDA: f64 = 1.0;
@@ -210,25 +210,32 @@ pub fn polygon_laplacian_into(
         (next - prev).cross(normal) / (2.0 * area)
     }));
 
-    // Q = D − EG, n × n row-major: row j is the edge j → j+1.
-    let mut q = vec![0.0; n * n];
+    // QᵀQ with Q = D − EG (D the cyclic difference, row j the edge e_j = x_{j+1} − x_j), without
+    // forming Q: expanding the product gives, for corners i and k,
+    //   (QᵀQ)_ik = (DᵀD)_ik − d_i·g_k − d_k·g_i + g_i·(M g_k),
+    // where DᵀD is 2 on the diagonal and −1 between cyclic neighbours, d_i = e_{i−1} − e_i is
+    // column i of Dᵀ applied to the edges, and M = Σ_j e_j e_jᵀ. That is O(n²) per face instead
+    // of the O(n³) product, which mattered for large n-gons (a 400-gon cap cost more than the
+    // rest of a 94k-vertex mesh).
+    let edge = |j: usize| corners[(j + 1) % n] - corners[j];
+    let mut m = DMat3::ZERO;
     for j in 0..n {
-        let e = corners[(j + 1) % n] - corners[j];
-        let row = &mut q[j * n..(j + 1) * n];
-        for (qk, g) in row.iter_mut().zip(gradient.iter()) {
-            *qk = -e.dot(*g);
-        }
-        row[j] -= 1.0;
-        row[(j + 1) % n] += 1.0;
+        let e = edge(j);
+        m += DMat3::from_cols(e * e.x, e * e.y, e * e.z);
     }
-
+    let d: Vec<DVec3> = (0..n).map(|i| edge((i + n - 1) % n) - edge(i)).collect();
+    let mg: Vec<DVec3> = gradient.iter().map(|g| m * *g).collect();
     matrix.resize(n * n, 0.0);
     for i in 0..n {
         for k in i..n {
-            let mut qq = 0.0;
-            for j in 0..n {
-                qq += q[j * n + i] * q[j * n + k];
-            }
+            let dtd = if i == k {
+                2.0
+            } else if k == i + 1 || (i == 0 && k == n - 1) {
+                -1.0
+            } else {
+                0.0
+            };
+            let qq = dtd - d[i].dot(gradient[k]) - d[k].dot(gradient[i]) + gradient[i].dot(mg[k]);
             let v = area * gradient[i].dot(gradient[k]) + lambda * qq;
             matrix[i * n + k] = v;
             matrix[k * n + i] = v;

@@ -4,7 +4,6 @@
 use super::{CutError, PLANARITY_RATIO};
 use curvenet_geom::mesh::PolyMesh;
 use glam::{DVec2, DVec3};
-use std::collections::HashMap;
 
 /// A face's plane: origin, orthonormal axes `u`, `v` with `u × v = normal` (its winding's normal).
 #[derive(Clone, Copy, Debug)]
@@ -140,8 +139,12 @@ pub(super) fn edge_key(u: u32, v: u32) -> (u32, u32) {
 pub(super) struct Topology {
     pub points: Vec<DVec3>,
     pub faces: Vec<FaceGeom>,
-    /// Per undirected edge: (face, slot of the edge in that face).
-    pub edges: HashMap<(u32, u32), Vec<(usize, usize)>>,
+    /// Undirected edges (lower vertex first), sorted, one entry per face using the edge; a sorted
+    /// table rather than a hash map of lists: building it is one sort instead of a hash and an
+    /// allocation per edge, which dominated the cut on large meshes.
+    edge_keys: Vec<(u32, u32)>,
+    /// Parallel to `edge_keys`: (face, slot of the edge in that face).
+    edge_uses: Vec<(usize, usize)>,
     /// Per vertex: (face, slot of the vertex in that face).
     pub vertex_faces: Vec<Vec<(usize, usize)>>,
 }
@@ -161,21 +164,50 @@ impl Topology {
             faces.push(FaceGeom::new(verts, &points));
             start += c as usize;
         }
-        let mut edges: HashMap<(u32, u32), Vec<(usize, usize)>> = HashMap::new();
+        let mut edges: Vec<((u32, u32), (usize, usize))> =
+            Vec::with_capacity(mesh.face_indices.len());
         let mut vertex_faces = vec![Vec::new(); points.len()];
         for (f, g) in faces.iter().enumerate() {
             for k in 0..g.len() {
                 let (u, v) = g.edge_verts(k);
-                edges.entry(edge_key(u, v)).or_default().push((f, k));
+                edges.push((edge_key(u, v), (f, k)));
                 if let Some(list) = vertex_faces.get_mut(u as usize) {
                     list.push((f, k));
                 }
             }
         }
+        // Sorted by key, then (face, slot) so an edge's faces stay in input order: bucketed by the
+        // lower vertex first, which leaves only short sorts (one vertex's edges each).
+        let mut start = vec![0usize; points.len() + 1];
+        for ((u, _), _) in &edges {
+            if let Some(slot) = start.get_mut(*u as usize + 1) {
+                *slot += 1;
+            }
+        }
+        for v in 0..points.len() {
+            start[v + 1] += start[v];
+        }
+        let mut fill = start.clone();
+        let mut sorted = edges.clone();
+        for e in &edges {
+            if let Some(at) = fill.get_mut(e.0 .0 as usize) {
+                if let Some(slot) = sorted.get_mut(*at) {
+                    *slot = *e;
+                }
+                *at += 1;
+            }
+        }
+        for w in start.windows(2) {
+            if let Some(bucket) = sorted.get_mut(w[0]..w[1]) {
+                bucket.sort_unstable();
+            }
+        }
+        let (edge_keys, edge_uses) = sorted.into_iter().unzip();
         Ok(Topology {
             points,
             faces,
-            edges,
+            edge_keys,
+            edge_uses,
             vertex_faces,
         })
     }
@@ -190,11 +222,13 @@ impl Topology {
 
     /// The faces on an edge (one on a boundary, two inside, more where it is non-manifold).
     pub fn edge_faces(&self, key: (u32, u32)) -> &[(usize, usize)] {
-        self.edges.get(&key).map(Vec::as_slice).unwrap_or(&[])
+        let lo = self.edge_keys.partition_point(|k| *k < key);
+        let hi = lo + self.edge_keys[lo..].partition_point(|k| *k == key);
+        self.edge_uses.get(lo..hi).unwrap_or(&[])
     }
 
     pub fn has_edge(&self, u: u32, v: u32) -> bool {
-        self.edges.contains_key(&edge_key(u, v))
+        !self.edge_faces(edge_key(u, v)).is_empty()
     }
 
     /// The vertices sharing an edge with `v`.

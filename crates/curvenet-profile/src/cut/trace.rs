@@ -409,7 +409,7 @@ impl Tracer<'_> {
             SurfaceLocation::Face { .. } => None,
         };
         let key = from
-            .filter(|k| self.topo.edges.contains_key(k))
+            .filter(|k| !self.topo.edge_faces(*k).is_empty())
             .ok_or(CutError::TraceLost {
                 a,
                 b: self.seg.1,
