@@ -17,7 +17,7 @@ Examples:
   curvenet create shot.usda /Arm/Net --mesh /Arm/Mesh --layer rig_arms.usda
   curvenet draw shot.usda /Arm/Net --from 0.6,0.25,0 --to 1.5,0.25,0 --layer rig_arms.usda
   curvenet bind shot.usda /Arm/Net --knots 0,1 --joint shoulder/elbow --layer rig_arms.usda
-  curvenet refine examples/arm/shot.usda --level 2 -o out/arm_level2.usdc   (opensubdiv build)
+  curvenet refine examples/arm/shot_skin.usda --level 2 --mesh /Arm/Mesh -o arm_l2.usdc   (opensubdiv build)
 
 Exit codes: 0 success, 1 bad input or a failed operation, 2 bad command line.";
 

@@ -73,6 +73,8 @@ pub struct Session {
     sublayer_into_root: Option<String>,
     /// The edit layer's text when the session opened, for dry-run diffs.
     original_text: String,
+    /// Things the user should hear about (`FILE: PRIM: message`), for the caller to print.
+    warnings: Vec<String>,
 }
 
 impl Session {
@@ -108,7 +110,13 @@ impl Session {
             scene,
             layer,
             sublayer_into_root,
+            warnings: Vec::new(),
         })
+    }
+
+    /// The warnings gathered so far (each once), leaving none.
+    pub fn take_warnings(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.warnings)
     }
 
     pub fn stage_path(&self) -> &Path {
@@ -154,7 +162,7 @@ impl Session {
 
     /// The surface of `mesh` expressed in the local space of prim `curvenet`: its limit surface
     /// when its `subdivisionScheme` subdivides (what renderers show), else its polygons. A build
-    /// without OpenSubdiv uses the polygons and says so once on stderr.
+    /// without OpenSubdiv uses the polygons and says so once in [`Session::take_warnings`].
     fn surface(&mut self, mesh: &str, curvenet: &str) -> Result<(Surface, DMat4), EditError> {
         let prim = self
             .scene
@@ -173,7 +181,10 @@ impl Session {
         let (surface, warning) = curvenet_subdiv::authoring_surface(&sub)
             .map_err(|e| self.err(format!("{mesh}: {e}")))?;
         if let Some(w) = warning {
-            eprintln!("curvenet: warning: {}: {mesh}: {w}", self.stage.display());
+            let w = format!("{}: {mesh}: {w}", self.stage.display());
+            if !self.warnings.contains(&w) {
+                self.warnings.push(w);
+            }
         }
         Ok((surface, world_to_local))
     }

@@ -438,6 +438,9 @@ fn finish(
     loaded: Option<&Loaded>,
     mut result: serde_json::Value,
 ) -> Result<ExitCode> {
+    for w in session.take_warnings() {
+        eprintln!("curvenet: warning: {w}");
+    }
     if let (Some(l), Some(obj)) = (loaded, result.as_object_mut()) {
         obj.insert("splines".into(), json!(l.net.num_splines()));
         obj.insert("controlPoints".into(), json!(l.net.num_points()));

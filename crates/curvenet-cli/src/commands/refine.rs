@@ -19,7 +19,7 @@ Needs a build with OpenSubdiv: cargo build -p curvenet-cli --features opensubdiv
 (Debian packages cmake and libclang-dev). Without it the command exits 2.
 
 Examples:
-  curvenet refine examples/arm/shot.usda --level 2 -o out/arm_level2.usdc
+  curvenet refine examples/arm/shot_skin.usda --level 2 --mesh /Arm/Mesh -o out/arm_level2.usdc
   curvenet refine model.usda --level 1 --mesh /Char/Body -o body_dense.usda --json";
 
 pub fn run(
