@@ -121,3 +121,30 @@ def test_the_baked_guide_is_the_posed_curvenet(bakes, rig):
     net = points(profile, NET, 24)
     composed = cli.open_fresh(rig)
     assert len(net) == len(composed.GetPrimAtPath(NET).GetAttribute("points").Get())
+
+
+def test_overlapping_profile_curvenets_apply_one_after_the_other(tmp_path):
+    """Two profile curvenets on the arm, the second a copy of the first: `check` reports the
+    overlap, and a bake applies them in order (each layered on what the one before left) rather
+    than refusing — finite, and the copy (at rest on the first's result) changes little."""
+    stage = Usd.Stage.Open(str(cli.EXAMPLE_SHOT))
+    flat = tmp_path / "arm.usda"
+    stage.Flatten().Export(str(flat))
+    layer = Sdf.Layer.FindOrOpen(str(flat))
+    Sdf.CopySpec(layer, "/Arm/ElbowNet", layer, "/Arm/ElbowNetCopy")
+    copy = Usd.Stage.Open(layer)
+    copy.GetPrimAtPath("/Arm/ElbowNetCopy").GetAttribute("curvenet:order").Set(1)
+    layer.Save()
+    proc = cli.run("check", flat, "--json", check=False)
+    codes = [f["code"] for f in json.loads(proc.stdout)["findings"]]
+    assert proc.returncode == 1 and "overlapping-curvenets" in codes, codes
+    one, two = tmp_path / "one.usdc", tmp_path / "two.usdc"
+    cli.run("bake", cli.EXAMPLE_SHOT, "-o", one)
+    cli.run("bake", flat, "-o", two)
+    a, b = Usd.Stage.Open(str(one)), Usd.Stage.Open(str(two))
+    diag = cli.diagonal(points(a, "/Arm/Mesh", 1))
+    for t in (1, 24, 48):
+        pa, pb = points(a, "/Arm/Mesh", t), points(b, "/Arm/Mesh", t)
+        assert all(math.isfinite(c) for p in pb for c in p)
+        # The copy's curves are where the first left the mesh, up to the first's reproduction.
+        assert max((p - q).GetLength() for p, q in zip(pa, pb)) < 0.05 * diag, f"frame {t}"
