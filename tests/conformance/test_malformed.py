@@ -158,6 +158,11 @@ REFUSED = {
     # Wire deformer parameters.
     "wire_dropoff_zero.usda": E("/Arm/ElbowNet.curvenet:wire:dropoffDistance", "greater than 0"),
     "wire_dropoff_negative.usda": E("/Arm/ElbowNet.curvenet:wire:dropoffDistance", "greater than 0"),
+    "profile_dropoff_negative.usda": E("/Arm/ElbowNet.curvenet:profile:dropoffDistance", "at least 0"),
+    "profile_samples_per_spline_zero.usda": E("/Arm/ElbowNet.curvenet:samplesPerSpline", "profile deformer cannot bind", "sampling"),
+    # A wire beyond its drop-off moves nothing (tolerated below); a profile curvenet whose samples
+    # are off the surface cannot be cut into it.
+    "profile_knots_far_from_surface.usda": E("/Arm/ElbowNet.points", "profile deformer cannot bind", "cut:", "from the surface"),
     "wire_spline_dropoffs_wrong_length.usda": E("/Arm/ElbowNet.curvenet:wire:splineDropoffDistances", "14"),
 
     # Stage metadata.

@@ -563,6 +563,27 @@ text_case("spline_indices_not_multiple_of_4.usda", lambda l: put(
 
 text_case("wire_dropoff_zero.usda", lambda l: put(l, NET, "curvenet:wire:dropoffDistance", 0.0))
 text_case("wire_dropoff_negative.usda", lambda l: put(l, NET, "curvenet:wire:dropoffDistance", -0.35))
+
+
+# Profile deformer parameters and binding (the wire shot switched to the profile deformer).
+
+def _profile(layer):
+    put(layer, NET, "curvenet:deformer", "profile")
+
+
+def _profile_with(edit):
+    def case(layer):
+        _profile(layer)
+        edit(layer)
+    return case
+
+
+text_case("profile_dropoff_negative.usda", _profile_with(lambda l: add_attr(
+    l, NET, "curvenet:profile:dropoffDistance", Sdf.ValueTypeNames.Float, -1.0)))
+text_case("profile_samples_per_spline_zero.usda", _profile_with(lambda l: add_attr(
+    l, NET, "curvenet:samplesPerSpline", Sdf.ValueTypeNames.Int, 0, uniform=True)))
+text_case("profile_knots_far_from_surface.usda", _profile_with(lambda l: put(
+    l, NET, "points", Vt.Vec3fArray([p + Gf.Vec3f(0, 5, 0) for p in get(l, NET, "points")]))))
 text_case("wire_spline_dropoffs_wrong_length.usda", lambda l: add_attr(
     l, NET, "curvenet:wire:splineDropoffDistances", Sdf.ValueTypeNames.FloatArray, Vt.FloatArray([0.3, 0.3])))
 
