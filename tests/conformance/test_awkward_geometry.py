@@ -1,6 +1,7 @@
 """Valid but awkward geometry bakes (issue 6): boundaries, several components, non-manifold edges,
 zero-area faces, mixed triangles / quads / n-gons, and scales from 1e-3 to 1e4 units — through
-skinning and the wire deformer, with the results scaling exactly with the scene."""
+skinning and each curvenet deformer (wire, and profile layered on skinning), with the results
+scaling exactly with the scene."""
 
 import math
 
@@ -49,7 +50,7 @@ def awkward_mesh():
     return pts, counts, idx, n
 
 
-def write_stage(path, scale, lift=0.1):
+def write_stage(path, scale, lift=0.1, deformer="wire"):
     stage = Usd.Stage.CreateNew(str(path))
     stage.SetStartTimeCode(1)
     stage.SetEndTimeCode(4)
@@ -95,7 +96,8 @@ def write_stage(path, scale, lift=0.1):
     UsdGeom.Points(net).CreatePointsAttr(ctrl)
     net.CreateAttribute("curvenet:splineIndices", Sdf.ValueTypeNames.IntArray).Set([0, 1, 2, 3])
     net.CreateRelationship("curvenet:surface").SetTargets([mesh.GetPath()])
-    net.CreateAttribute("curvenet:deformer", Sdf.ValueTypeNames.Token).Set("wire")
+    net.CreateAttribute("curvenet:deformer", Sdf.ValueTypeNames.Token).Set(deformer)
+    net.CreateAttribute("curvenet:restPose", Sdf.ValueTypeNames.Token).Set("preceding")
     net.CreateAttribute("curvenet:wire:dropoffDistance", Sdf.ValueTypeNames.Float).Set(0.3 * s)
     nb = UsdSkel.BindingAPI.Apply(net)
     nb.CreateSkeletonRel().SetTargets([skel.GetPath()])
@@ -110,10 +112,10 @@ def write_stage(path, scale, lift=0.1):
     stage.GetRootLayer().Save()
 
 
-def bake_points(tmp_path, scale, lift=0.1):
-    src = tmp_path / f"awkward_{scale:g}_{lift:g}.usda"
-    write_stage(src, scale, lift)
-    out = tmp_path / f"baked_{scale:g}_{lift:g}.usdc"
+def bake_points(tmp_path, scale, lift=0.1, deformer="wire"):
+    src = tmp_path / f"awkward_{deformer}_{scale:g}_{lift:g}.usda"
+    write_stage(src, scale, lift, deformer)
+    out = tmp_path / f"baked_{deformer}_{scale:g}_{lift:g}.usdc"
     cli.run("bake", src, "-o", out)
     stage = Usd.Stage.Open(str(out))
     return {t: list(stage.GetPrimAtPath("/R/M").GetAttribute("points").Get(t)) for t in range(1, 5)}
@@ -133,10 +135,27 @@ def test_awkward_mesh_bakes_with_skinning_and_wire(tmp_path):
     assert max(moved[second:]) == 0.0
 
 
+def test_awkward_mesh_bakes_with_the_profile_deformer(tmp_path):
+    """The curve crosses quads of the first component only; the zero-area face, the non-manifold
+    fin and the pentagon are elsewhere on it, and the second component is out of its reach."""
+    baked = bake_points(tmp_path, 1.0, deformer="profile")
+    still = bake_points(tmp_path, 1.0, lift=0.0, deformer="profile")
+    pts, _, _, _ = awkward_mesh()
+    second = len(pts) - 9
+    for t, frame in baked.items():
+        assert all(math.isfinite(c) for p in frame for c in p), f"frame {t}"
+    moved = [(Gf.Vec3d(a) - Gf.Vec3d(b)).GetLength() for a, b in zip(baked[4], still[4])]
+    # The lifted knot pulls the surface up towards it (the adjustment is 0.1)...
+    assert 0.02 < max(moved) < 0.2, max(moved)
+    # ...while the other component keeps what skinning made of it, exactly.
+    assert max(moved[second:]) == 0.0
+
+
+@pytest.mark.parametrize("deformer", ["wire", "profile"])
 @pytest.mark.parametrize("scale", [1e-3, 1e4])
-def test_results_scale_with_the_scene(tmp_path, scale):
-    unit = bake_points(tmp_path, 1.0)
-    scaled = bake_points(tmp_path, scale)
+def test_results_scale_with_the_scene(tmp_path, scale, deformer):
+    unit = bake_points(tmp_path, 1.0, deformer=deformer)
+    scaled = bake_points(tmp_path, scale, deformer=deformer)
     for t in unit:
         worst = max((Gf.Vec3d(b) / scale - Gf.Vec3d(a)).GetLength() for a, b in zip(unit[t], scaled[t]))
         assert worst < 1e-4, f"frame {t}: {worst} (relative to a unit-size scene)"
