@@ -179,3 +179,51 @@ pub(crate) fn face_normals(mesh: &PolyMesh, points: &[Vec3]) -> Vec<(Vec3, DVec3
         })
         .collect()
 }
+
+/// On the tube [`cylinder`]`(24, 12, 1, 2)`: a ring at height `z` (four quarter arcs of the unit
+/// circle, Bézier handle ratio 4/3 tan(π/8)) and an axial line from z = 0.45 to 1.6, crossing at
+/// one knot at angle `a`.
+pub(crate) fn tube_ring_and_line(a: f32, z: f32) -> Curvenet {
+    let mut b = NetBuilder::default();
+    let at = |angle: f32, z: f32| Vec3::new(angle.cos(), angle.sin(), z);
+    let c = b.knot(at(a, z));
+    let top = b.knot(at(a, 1.6));
+    let bottom = b.knot(at(a, 0.45));
+    b.line(c, top);
+    b.line(c, bottom);
+    let k = 4.0 / 3.0 * (std::f32::consts::PI / 8.0).tan();
+    let mut prev = c;
+    for q in 1..=4 {
+        let (a0, a1) = (
+            a + std::f32::consts::FRAC_PI_2 * (q - 1) as f32,
+            a + std::f32::consts::FRAC_PI_2 * q as f32,
+        );
+        let (p0, p1) = (at(a0, z), at(a1, z));
+        let t0 = Vec3::new(-a0.sin(), a0.cos(), 0.0);
+        let t1 = Vec3::new(-a1.sin(), a1.cos(), 0.0);
+        let next = if q == 4 { c } else { b.knot(p1) };
+        b.curve(prev, p0 + t0 * k, p1 - t1 * k, next);
+        prev = next;
+    }
+    b.build()
+}
+
+/// `mesh` plus one separate face with corners `face` (a component of its own).
+pub(crate) fn with_separate_face(mesh: &PolyMesh, face: &[Vec3]) -> PolyMesh {
+    let base = mesh.points.len() as i32;
+    let mut points = mesh.points.clone();
+    points.extend_from_slice(face);
+    let counts: Vec<i32> = mesh
+        .face_counts
+        .iter()
+        .map(|&c| c as i32)
+        .chain([face.len() as i32])
+        .collect();
+    let indices: Vec<i32> = mesh
+        .face_indices
+        .iter()
+        .map(|&i| i as i32)
+        .chain(base..base + face.len() as i32)
+        .collect();
+    PolyMesh::new(points, &counts, &indices).unwrap()
+}

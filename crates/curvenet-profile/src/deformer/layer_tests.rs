@@ -120,26 +120,14 @@ fn preceding_keeps_what_came_before_and_projection_replaces_it() {
 #[test]
 fn unreached_components_take_the_incoming_positions() {
     let grid_mesh = grid(10, Tess::Triangles);
-    let mut points = grid_mesh.points.clone();
-    let base = points.len() as i32;
-    points.extend([
-        Vec3::new(2.0, 0.0, 0.0),
-        Vec3::new(2.5, 0.0, 0.0),
-        Vec3::new(2.5, 0.5, 0.0),
-    ]);
-    let counts: Vec<i32> = grid_mesh
-        .face_counts
-        .iter()
-        .map(|&c| c as i32)
-        .chain([3])
-        .collect();
-    let indices: Vec<i32> = grid_mesh
-        .face_indices
-        .iter()
-        .map(|&i| i as i32)
-        .chain(base..base + 3)
-        .collect();
-    let mesh = PolyMesh::new(points, &counts, &indices).unwrap();
+    let mesh = with_separate_face(
+        &grid_mesh,
+        &[
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(2.5, 0.0, 0.0),
+            Vec3::new(2.5, 0.5, 0.0),
+        ],
+    );
     let cn = cross(0.3);
     let d = bind(&mesh, &cn);
     let incoming = moved(&mesh.points, rigid());

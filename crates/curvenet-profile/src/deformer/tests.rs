@@ -39,31 +39,7 @@ fn identity_pose_reproduces_the_rest_mesh() {
 /// On the tube `cylinder(24, 12, 1, 2)`: an axial line through the middle of a facet and a ring,
 /// crossing at one knot — generic positions, so every crossing corner stands off its chord.
 fn tube_cross() -> Curvenet {
-    // An axial line through the middle of a facet and a ring, crossing at one knot.
-    let mut b = crate::analysis::fixtures::NetBuilder::default();
-    let a = std::f32::consts::TAU * 3.43 / 24.0;
-    let at = |angle: f32, z: f32| Vec3::new(angle.cos(), angle.sin(), z);
-    let c = b.knot(at(a, 1.037));
-    let top = b.knot(at(a, 1.6));
-    let bottom = b.knot(at(a, 0.45));
-    b.line(c, top);
-    b.line(c, bottom);
-    // The ring as four quarter arcs of a circle (Bézier handle ratio 4/3 tan(π/8)).
-    let k = 4.0 / 3.0 * (std::f32::consts::PI / 8.0).tan();
-    let mut prev = c;
-    for q in 1..=4 {
-        let (a0, a1) = (
-            a + std::f32::consts::FRAC_PI_2 * (q - 1) as f32,
-            a + std::f32::consts::FRAC_PI_2 * q as f32,
-        );
-        let (p0, p1) = (at(a0, 1.037), at(a1, 1.037));
-        let t0 = Vec3::new(-a0.sin(), a0.cos(), 0.0);
-        let t1 = Vec3::new(-a1.sin(), a1.cos(), 0.0);
-        let next = if q == 4 { c } else { b.knot(p1) };
-        b.curve(prev, p0 + t0 * k, p1 - t1 * k, next);
-        prev = next;
-    }
-    b.build()
+    tube_ring_and_line(std::f32::consts::TAU * 3.43 / 24.0, 1.037)
 }
 
 #[test]
@@ -361,27 +337,15 @@ fn islands_bind_and_do_nothing() {
 #[test]
 fn unreached_components_stay_at_rest() {
     let grid_mesh = grid(20, Tess::Quads);
-    let mut points = grid_mesh.points.clone();
-    let base = points.len() as i32;
-    points.extend([
-        Vec3::new(2.0, 0.0, 0.0),
-        Vec3::new(2.5, 0.0, 0.0),
-        Vec3::new(2.5, 0.5, 0.0),
-        Vec3::new(2.0, 0.5, 0.0),
-    ]);
-    let counts: Vec<i32> = grid_mesh
-        .face_counts
-        .iter()
-        .map(|&c| c as i32)
-        .chain([4])
-        .collect();
-    let indices: Vec<i32> = grid_mesh
-        .face_indices
-        .iter()
-        .map(|&i| i as i32)
-        .chain(base..base + 4)
-        .collect();
-    let mesh = PolyMesh::new(points, &counts, &indices).unwrap();
+    let mesh = with_separate_face(
+        &grid_mesh,
+        &[
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(2.5, 0.0, 0.0),
+            Vec3::new(2.5, 0.5, 0.0),
+            Vec3::new(2.0, 0.5, 0.0),
+        ],
+    );
     let cn = cross(0.3);
     let d = bind(&mesh, &cn);
     assert_eq!(d.bind_report().held_vertices, 4);

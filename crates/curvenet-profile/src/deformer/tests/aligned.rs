@@ -122,28 +122,7 @@ fn folding_along_an_edge_line_creases_there() {
 /// it at a mesh vertex, 4-valent.
 /// The curvenet of [`a_ring_on_an_edge_loop_of_a_tube_binds_and_keeps_identity`].
 fn tube_edge_loop() -> Curvenet {
-    let mut b = crate::analysis::fixtures::NetBuilder::default();
-    let at = |angle: f32, z: f32| Vec3::new(angle.cos(), angle.sin(), z);
-    let c = b.knot(at(0.0, 1.0));
-    let top = b.knot(at(0.0, 1.6));
-    let bottom = b.knot(at(0.0, 0.45));
-    b.line(c, top);
-    b.line(c, bottom);
-    let k = 4.0 / 3.0 * (std::f32::consts::PI / 8.0).tan();
-    let mut prev = c;
-    for q in 1..=4 {
-        let (a0, a1) = (
-            std::f32::consts::FRAC_PI_2 * (q - 1) as f32,
-            std::f32::consts::FRAC_PI_2 * q as f32,
-        );
-        let (p0, p1) = (at(a0, 1.0), at(a1, 1.0));
-        let t0 = Vec3::new(-a0.sin(), a0.cos(), 0.0);
-        let t1 = Vec3::new(-a1.sin(), a1.cos(), 0.0);
-        let next = if q == 4 { c } else { b.knot(p1) };
-        b.curve(prev, p0 + t0 * k, p1 - t1 * k, next);
-        prev = next;
-    }
-    b.build()
+    tube_ring_and_line(0.0, 1.0)
 }
 
 #[test]
