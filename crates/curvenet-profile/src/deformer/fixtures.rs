@@ -180,15 +180,15 @@ pub(crate) fn face_normals(mesh: &PolyMesh, points: &[Vec3]) -> Vec<(Vec3, DVec3
         .collect()
 }
 
-/// On the tube [`cylinder`]`(24, 12, 1, 2)`: a ring at height `z` (four quarter arcs of the unit
-/// circle, Bézier handle ratio 4/3 tan(π/8)) and an axial line from z = 0.45 to 1.6, crossing at
-/// one knot at angle `a`.
-pub(crate) fn tube_ring_and_line(a: f32, z: f32) -> Curvenet {
+/// On a unit-radius tube about z ([`cylinder`]): a ring at height `z` (four quarter arcs of the
+/// circle, Bézier handle ratio 4/3 tan(π/8)) and an axial line from `bottom` to `top`, crossing
+/// at one knot at angle `a`.
+pub(crate) fn tube_ring_and_line(a: f32, z: f32, bottom: f32, top: f32) -> Curvenet {
     let mut b = NetBuilder::default();
     let at = |angle: f32, z: f32| Vec3::new(angle.cos(), angle.sin(), z);
     let c = b.knot(at(a, z));
-    let top = b.knot(at(a, 1.6));
-    let bottom = b.knot(at(a, 0.45));
+    let top = b.knot(at(a, top));
+    let bottom = b.knot(at(a, bottom));
     b.line(c, top);
     b.line(c, bottom);
     let k = 4.0 / 3.0 * (std::f32::consts::PI / 8.0).tan();

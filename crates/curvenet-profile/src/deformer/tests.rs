@@ -39,7 +39,7 @@ fn identity_pose_reproduces_the_rest_mesh() {
 /// On the tube `cylinder(24, 12, 1, 2)`: an axial line through the middle of a facet and a ring,
 /// crossing at one knot — generic positions, so every crossing corner stands off its chord.
 fn tube_cross() -> Curvenet {
-    tube_ring_and_line(std::f32::consts::TAU * 3.43 / 24.0, 1.037)
+    tube_ring_and_line(std::f32::consts::TAU * 3.43 / 24.0, 1.037, 0.45, 1.6)
 }
 
 #[test]

@@ -122,7 +122,7 @@ fn folding_along_an_edge_line_creases_there() {
 /// it at a mesh vertex, 4-valent.
 /// The curvenet of [`a_ring_on_an_edge_loop_of_a_tube_binds_and_keeps_identity`].
 fn tube_edge_loop() -> Curvenet {
-    tube_ring_and_line(0.0, 1.0)
+    tube_ring_and_line(0.0, 1.0, 0.45, 1.6)
 }
 
 #[test]
@@ -195,27 +195,7 @@ fn rings_on_random_edge_loops_of_a_tube() {
         } else {
             step * (rng.next_f64() * 24.0) as f32
         };
-        let mut b = crate::analysis::fixtures::NetBuilder::default();
-        let at = |angle: f32, z: f32| Vec3::new(angle.cos(), angle.sin(), z);
-        let c = b.knot(at(a, z));
-        let top = b.knot(at(a, (z + 0.55).min(1.95)));
-        let bottom = b.knot(at(a, (z - 0.55).max(0.05)));
-        b.line(c, top);
-        b.line(c, bottom);
-        let k = 4.0 / 3.0 * (std::f32::consts::PI / 8.0).tan();
-        let mut prev = c;
-        for q in 1..=4 {
-            let (a0, a1) = (
-                a + std::f32::consts::FRAC_PI_2 * (q - 1) as f32,
-                a + std::f32::consts::FRAC_PI_2 * q as f32,
-            );
-            let t0 = Vec3::new(-a0.sin(), a0.cos(), 0.0);
-            let t1 = Vec3::new(-a1.sin(), a1.cos(), 0.0);
-            let next = if q == 4 { c } else { b.knot(at(a1, z)) };
-            b.curve(prev, at(a0, z) + t0 * k, at(a1, z) - t1 * k, next);
-            prev = next;
-        }
-        let cn = b.build();
+        let cn = tube_ring_and_line(a, z, (z - 0.55).max(0.05), (z + 0.55).min(1.95));
         let what = format!("trial {trial}: loop {ring}, angle {a}, knot on a vertex {on_vertex}");
         let d = ProfileDeformer::bind(&mesh, &cn, &DeformerOptions::default())
             .unwrap_or_else(|e| panic!("{what}: {e}"));
