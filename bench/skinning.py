@@ -1,6 +1,6 @@
 """Skinning benchmark: `curvenet bake` against usd-core's UsdSkel.BakeSkinning on the same stage.
 
-    tools/pyenv.sh bench/skinning.py [--points 50000] [--frames 100] [--influences 4] [--joints 32]
+    tools/pyenv.sh bench/skinning.py [--points 50000] [--frames 100] [--influences 4] [--joints 32] [--profile]
 
 Generates a skinned tube (SkelRoot, Skeleton, SkelAnimation, Mesh with `--influences` weights per
 point) as .usdc in a temporary directory, then times, side by side on this machine:
@@ -11,6 +11,9 @@ point) as .usdc in a temporary directory, then times, side by side on this machi
     long-running process; the bake's own evaluate also pays for first-touching every frame's
     output, which this 2-core VM charges heavily in page faults).
 Prints point-skins per second (points x frames / skinning seconds) for each and the ratios.
+With --profile it also bakes the same tube with a profile curvenet layered on the skinning (five
+rings and a line along the top, knots skinned with the tube's weights, `restPose = preceding`)
+and prints what the deformer adds per frame.
 Needs release builds:
     cargo build --ignore-rust-version --release -p curvenet-cli -p curvenet-eval --examples
 """
@@ -31,7 +34,60 @@ os.environ.setdefault("PXR_PLUGINPATH_NAME", str(REPO / "usd_plugin" / "curvenet
 from pxr import Gf, Sdf, Usd, UsdGeom, UsdSkel, Vt  # noqa: E402
 
 
-def build_stage(path, points, frames, influences, joints):
+def joint_weights(x, step, joints, influences):
+    nearest = sorted(range(joints), key=lambda j: abs(j * step - x))[:influences]
+    w = [1.0 / (1.0 + abs(j * step - x)) for j in nearest]
+    total = sum(w)
+    return nearest, [v / total for v in w]
+
+
+def add_profile_curvenet(stage, mesh, skel, step, joints, influences, length):
+    """Rings at five stations along the tube and a line joining their top knots, drawn between the
+    tube's edge loops; every control point skinned with the weights of its knot."""
+    phase = 2 * math.pi * 0.37 / 64
+    k = 4 / 3 * math.tan(math.pi / 8)
+    at = lambda x, a: (x, math.cos(a), math.sin(a))
+    pool, splines, knot_of = [], [], []
+    tops = []
+    for x in [length * f for f in (0.103, 0.307, 0.511, 0.713, 0.917)]:
+        first = len(pool)
+        for q in range(4):
+            pool.append(at(x, phase + q * math.pi / 2))
+            knot_of.append(len(pool) - 1)
+        for q in range(4):
+            a0, a1 = phase + q * math.pi / 2, phase + (q + 1) * math.pi / 2
+            p0, p1 = at(x, a0), at(x, a1)
+            h0 = (x, p0[1] - math.sin(a0) * k, p0[2] + math.cos(a0) * k)
+            h1 = (x, p1[1] + math.sin(a1) * k, p1[2] - math.cos(a1) * k)
+            i = len(pool)
+            pool += [h0, h1]
+            knot_of += [first + q, first + (q + 1) % 4]
+            splines += [first + q, i, i + 1, first + (q + 1) % 4]
+        tops.append(first)
+    for a, b in zip(tops, tops[1:]):
+        pa, pb = pool[a], pool[b]
+        i = len(pool)
+        pool += [tuple(u + (v - u) / 3 for u, v in zip(pa, pb)), tuple(u + 2 * (v - u) / 3 for u, v in zip(pa, pb))]
+        knot_of += [a, b]
+        splines += [a, i, i + 1, b]
+    net = stage.DefinePrim("/Bench/Net", "Curvenet")
+    UsdGeom.Points(net).CreatePointsAttr([Gf.Vec3f(*p) for p in pool])
+    net.CreateAttribute("curvenet:splineIndices", Sdf.ValueTypeNames.IntArray).Set(splines)
+    net.CreateRelationship("curvenet:surface").SetTargets([mesh.GetPath()])
+    net.CreateAttribute("curvenet:restPose", Sdf.ValueTypeNames.Token, variability=Sdf.VariabilityUniform).Set(
+        "preceding")
+    nb = UsdSkel.BindingAPI.Apply(net)
+    nb.CreateSkeletonRel().SetTargets([skel.GetPath()])
+    ji, jw = [], []
+    for i in range(len(pool)):
+        idx, w = joint_weights(pool[knot_of[i]][0], step, joints, influences)
+        ji += idx
+        jw += w
+    nb.CreateJointIndicesPrimvar(False, influences).Set(ji)
+    nb.CreateJointWeightsPrimvar(False, influences).Set(jw)
+
+
+def build_stage(path, points, frames, influences, joints, profile=False):
     stage = Usd.Stage.CreateNew(str(path))
     stage.SetStartTimeCode(1)
     stage.SetEndTimeCode(frames)
@@ -67,12 +123,9 @@ def build_stage(path, points, frames, influences, joints):
         for s in range(sides):
             a = 2 * math.pi * s / sides
             pts.append(Gf.Vec3f(x, math.cos(a), math.sin(a)))
-            c = min(int(x / step), joints - 1)
-            nearest = sorted(range(joints), key=lambda j: abs(j * step - x))[:influences]
-            w = [1.0 / (1.0 + abs(j * step - x)) for j in nearest]
-            total = sum(w)
+            nearest, w = joint_weights(x, step, joints, influences)
             ji += nearest
-            jw += [v / total for v in w]
+            jw += w
     for r in range(rings - 1):
         for s in range(sides):
             a, b = r * sides + s, r * sides + (s + 1) % sides
@@ -87,6 +140,8 @@ def build_stage(path, points, frames, influences, joints):
     binding.CreateSkeletonRel().SetTargets([skel.GetPath()])
     binding.CreateJointIndicesPrimvar(False, influences).Set(ji)
     binding.CreateJointWeightsPrimvar(False, influences).Set(jw)
+    if profile:
+        add_profile_curvenet(stage, mesh, skel, step, joints, influences, length)
     stage.GetRootLayer().Save()
     return len(pts)
 
@@ -118,6 +173,7 @@ def main():
     ap.add_argument("--binary", default=str(REPO / "target" / "release" / "curvenet"))
     ap.add_argument("--bench-evaluate", default=str(REPO / "target" / "release" / "examples" / "bench_evaluate"))
     ap.add_argument("--repeat", type=int, default=3, help="runs of each side; the best is reported")
+    ap.add_argument("--profile", action="store_true", help="also bake with a profile curvenet on the skinning")
     args = ap.parse_args()
     if not Path(args.binary).exists():
         sys.exit(f"no release binary at {args.binary}: cargo build --ignore-rust-version --release -p curvenet-cli")
@@ -128,6 +184,12 @@ def main():
         work = n * args.frames
         pix = min((bench_usdcore(src, tmp / "pixar.usdc") for _ in range(args.repeat)), key=sum)
         ours = min((bench_curvenet(args.binary, src, tmp / "ours.usdc") for _ in range(args.repeat)), key=lambda r: r[0])
+        profiled = None
+        if args.profile:
+            psrc = tmp / "bench_profile.usdc"
+            build_stage(psrc, args.points, args.frames, args.influences, args.joints, profile=True)
+            profiled = min((bench_curvenet(args.binary, psrc, tmp / "ours_profile.usdc") for _ in range(args.repeat)),
+                           key=lambda r: r[0])
         inproc = None
         if Path(args.bench_evaluate).exists():
             out = subprocess.run([args.bench_evaluate, str(src), str(max(args.repeat, 3))], capture_output=True, text=True, check=True)
@@ -149,6 +211,15 @@ def main():
         print(f"in-process evaluate ratio (curvenet / usd-core BakeSkinning): {pix[0] / inproc['evaluateSeconds']:.1f}x")
     print(f"skinning throughput ratio (curvenet / usd-core): {pix[0] / s['evaluate']:.1f}x")
     print(f"whole bake ratio (usd-core bake+export / curvenet process): {sum(pix) / wall:.2f}x")
+    if profiled:
+        pwall, preport = profiled
+        ps = preport["seconds"]
+        extra = (ps["evaluate"] - s["evaluate"]) / args.frames
+        print(f"with a profile curvenet on the skinning (preceding rest pose):")
+        print(f"{'  open + bind':28}{ps['open']:10.3f}")
+        print(f"{'  evaluate (skin + profile)':28}{ps['evaluate']:10.3f}   {1e3 * extra:.2f} ms per frame over skinning alone")
+        print(f"{'  bake (process wall)':28}{pwall:10.3f}   {pwall / sum(pix):.2f}x the time of usd-core's "
+              "skinning-only bake + export")
 
 
 if __name__ == "__main__":
