@@ -131,6 +131,18 @@ def test_primvars_follow_the_points_or_are_blocked_with_a_warning(cube, tmp_path
             assert len(p.ComputeFlattened()) == n * p.GetElementSize(), p.GetName()
 
 
+def test_a_uniform_primvar_of_the_wrong_length_is_blocked(cube, tmp_path):
+    stage = Usd.Stage.Open(str(cube))
+    UsdGeom.PrimvarsAPI(stage.GetPrimAtPath("/Cube")).GetPrimvar("faceId").Set(Vt.IntArray(range(4)))
+    stage.GetRootLayer().Save()
+    out = tmp_path / "cube_l1.usda"
+    report, stderr = refine(cube, 1, out)
+    blocked = {b["property"] for b in report["meshes"][0]["blocked"]}
+    assert "primvars:faceId" in blocked and "primvars:faceId" in stderr
+    refined = cli.open_fresh(out)
+    assert not UsdGeom.PrimvarsAPI(refined.GetPrimAtPath("/Cube")).GetPrimvar("faceId").HasValue()
+
+
 def test_creases_are_carried_with_their_refined_sharpness(cube, tmp_path):
     for level in (1, 2):
         out = tmp_path / f"crease_l{level}.usda"

@@ -3,8 +3,7 @@
 //! prim and property a user can act on.
 
 use curvenet_deform::wire::{WireBinding, WireError};
-use curvenet_geom::mesh::PolyMesh;
-use curvenet_model::Curvenet;
+use curvenet_model::{Curvenet, MeshPrim};
 use curvenet_profile::deformer::{DeformerOptions, ProfileDeformer, ProfileError};
 use curvenet_profile::solve::SolveOptions;
 use curvenet_usd::UsdError;
@@ -32,7 +31,7 @@ impl Bound {
         file: &Path,
         prim: &str,
         mesh_path: &str,
-        mesh: &PolyMesh,
+        mesh: &MeshPrim,
         net: &Curvenet,
         to_mesh: DMat4,
     ) -> Result<Bound, UsdError> {
@@ -44,14 +43,13 @@ impl Bound {
         // per-frame solve may use two cores: it splits its right-hand sides in two.
         let threads = std::thread::available_parallelism().map_or(1, |n| n.get().min(2));
         let options = DeformerOptions {
-            reach: f64::from(net.profile.dropoff_distance),
             solve: SolveOptions {
                 threads,
                 ..SolveOptions::default()
             },
-            ..DeformerOptions::default()
+            ..DeformerOptions::for_rig(mesh, net)
         };
-        ProfileDeformer::bind(mesh, &in_mesh, &options)
+        ProfileDeformer::bind(&mesh.mesh, &in_mesh, &options)
             .map(|d| Bound::Profile(Box::new(d)))
             .map_err(|e| profile_error(file, prim, mesh_path, &e))
     }

@@ -83,7 +83,7 @@ impl Evaluator {
             })
             .collect();
         warnings.splice(0..0, composition);
-        let deformers = bind_deformers(&mut reader, &scene, path)?;
+        let deformers = bind_deformers(&mut reader, &scene, path, &mut warnings)?;
         let mesh_deformers = scene
             .meshes
             .iter()
@@ -449,6 +449,7 @@ fn bind_deformers(
     reader: &mut StageReader,
     scene: &Scene,
     path: &Path,
+    warnings: &mut Vec<String>,
 ) -> Result<Vec<Option<Bound>>, UsdError> {
     let mut out = Vec::with_capacity(scene.curvenets.len());
     for c in &scene.curvenets {
@@ -459,6 +460,15 @@ fn bind_deformers(
                     &c.path,
                     "curvenet:surface",
                     "names no mesh to deform",
+                ));
+            }
+            // A profile curvenet without a surface may be a guide still being drawn; it deforms
+            // nothing, and a bake says so rather than dropping it silently.
+            if !c.curvenet.splines.is_empty() {
+                warnings.push(format!(
+                    "{}: {}.curvenet:surface: names no mesh; the curvenet deforms nothing",
+                    path.display(),
+                    c.path
                 ));
             }
             out.push(None);
@@ -478,7 +488,7 @@ fn bind_deformers(
                 let t = scene.time.start;
                 let to_mesh = reader.local_to_world(surface, t)?.inverse()
                     * reader.local_to_world(&c.path, t)?;
-                Bound::profile(path, &c.path, surface, &mesh.mesh, &c.curvenet, to_mesh)?
+                Bound::profile(path, &c.path, surface, mesh, &c.curvenet, to_mesh)?
             }
         }));
     }

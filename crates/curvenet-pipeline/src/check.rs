@@ -3,8 +3,8 @@
 //! Reading goes through the same scene reader as the evaluator, in its collecting mode: a prim
 //! that would stop a bake is a finding here, and the rest of the stage is still checked.
 
-use curvenet_geom::{Aabb, CubicBezier, PolyMesh, Surface};
-use curvenet_model::{CurvenetPrim, DeformerMethod, Influences, Scene};
+use curvenet_geom::{Aabb, CubicBezier, Surface};
+use curvenet_model::{CurvenetPrim, DeformerMethod, Influences, MeshPrim, Scene};
 use curvenet_profile::deformer::{DeformerOptions, ProfileDeformer};
 use curvenet_usd::{StageReader, UsdError};
 use glam::{DMat4, Vec3};
@@ -206,24 +206,26 @@ fn check_curvenet(
             }
         }
     }
-    if out.is_empty() && net.deformer == DeformerMethod::Profile {
-        out.extend(profile_binds(c, &mesh.mesh, to_mesh));
+    // Binding says nothing new about a curvenet with no splines or a collapsed one (those
+    // findings already name the cause); any other finding may hide a bind failure too.
+    let hopeless = out
+        .iter()
+        .any(|f| matches!(f.code, "empty" | "zero-length-spline"));
+    if !hopeless && net.deformer == DeformerMethod::Profile {
+        out.extend(profile_binds(c, mesh, to_mesh));
     }
     Ok(out)
 }
 
 /// Binds the profile deformer as a bake would: a curvenet it cannot cut the mesh along is a
 /// finding here rather than a failed bake later.
-fn profile_binds(c: &CurvenetPrim, mesh: &PolyMesh, to_mesh: DMat4) -> Option<Finding> {
+fn profile_binds(c: &CurvenetPrim, mesh: &MeshPrim, to_mesh: DMat4) -> Option<Finding> {
     let mut net = c.curvenet.clone();
     for p in &mut net.points {
         *p = to_mesh.transform_point3(p.as_dvec3()).as_vec3();
     }
-    let options = DeformerOptions {
-        reach: f64::from(net.profile.dropoff_distance),
-        ..DeformerOptions::default()
-    };
-    let e = ProfileDeformer::bind(mesh, &net, &options).err()?;
+    let options = DeformerOptions::for_rig(mesh, &net);
+    let e = ProfileDeformer::bind(&mesh.mesh, &net, &options).err()?;
     Some(finding(
         &c.path,
         e.property(),

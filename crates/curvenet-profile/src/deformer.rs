@@ -46,10 +46,12 @@ use crate::analysis::{self, AnalysisError, Topology};
 use crate::cut::{self, BindOptions, CutError, SampleBinding};
 use crate::frames::{self, smallest_rotation, FrameError, Frames, Side};
 use crate::sampling::{self, Sampling, SamplingError};
-use crate::solve::{FrameStats, FrameWorkspace, ProfileSolver, RestPose, SolveError, SolveOptions};
+use crate::solve::{
+    FrameStats, FrameWorkspace, ProfileSolver, RestPose, SolveError, SolveOptions, VertexRole,
+};
 use curvenet_geom::mesh::PolyMesh;
 use curvenet_geom::surface::{Surface, SurfaceError};
-use curvenet_model::{Curvenet, RestPose as RestMode};
+use curvenet_model::{Curvenet, MeshPrim, RestPose as RestMode, Subdivision};
 use glam::{DMat3, DVec3, Vec3};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -138,6 +140,33 @@ pub struct DeformerOptions {
     /// of both solves). 0: no limit, the
     /// paper's behaviour (the whole component a curve touches follows the curvenet).
     pub reach: f64,
+}
+
+impl DeformerOptions {
+    /// The options a rig asks for: the curvenet's reach; its `surfaceTolerance`, where authored
+    /// and looser than the samples' default (1 % of the diagonal); and — on a mesh whose scheme
+    /// subdivides — room for samples to stand off the cage. A curvenet drawn on the limit surface
+    /// a renderer shows lies inside a coarse cage by up to about an edge length; the cut binds to
+    /// the cage and the offset-preserving targets carry that distance along, so the default would
+    /// refuse what is a correct rig.
+    pub fn for_rig(mesh: &MeshPrim, curvenet: &Curvenet) -> DeformerOptions {
+        let mut options = DeformerOptions {
+            reach: f64::from(curvenet.profile.dropoff_distance),
+            ..DeformerOptions::default()
+        };
+        let tolerance = f64::from(curvenet.surface_tolerance);
+        if tolerance.is_finite() && tolerance > 0.0 {
+            options.bind.max_distance_ratio = options.bind.max_distance_ratio.max(tolerance);
+        }
+        if mesh.subdivision != Subdivision::None {
+            let d = f64::from(mesh.mesh.bounds().diagonal());
+            let edge = f64::from(mesh.mesh.mean_edge_length());
+            if d > 0.0 && edge.is_finite() {
+                options.bind.max_distance_ratio = options.bind.max_distance_ratio.max(edge / d);
+            }
+        }
+        options
+    }
 }
 
 /// Timings and sizes of [`ProfileDeformer::bind`].
@@ -432,6 +461,13 @@ impl ProfileDeformer {
         &self.solver
     }
 
+    /// Whether (welded) vertex `v` is one the deformer leaves where it comes in: held in a
+    /// component no curve reaches, or pinned beyond the reach.
+    fn untouched(&self, v: usize) -> bool {
+        self.solver.vertex_role(v) == Some(VertexRole::Held)
+            || self.pins.binary_search(&(v as u32)).is_ok()
+    }
+
     /// The number of mesh vertices [`ProfileDeformer::deform`] writes (the mesh as given, before
     /// welding).
     pub fn num_vertices(&self) -> usize {
@@ -633,6 +669,7 @@ impl ProfileDeformer {
                 });
             }
         }
+        let given = layer.map(|(incoming, _)| incoming);
         let gathered: Vec<Vec3>;
         let layer = match (layer, &self.weld) {
             (Some((incoming, mode)), Some(w)) => {
@@ -694,6 +731,15 @@ impl ProfileDeformer {
             Some(w) => {
                 let welded: Vec<Vec3> = positions.iter().map(|p| p.as_vec3()).collect();
                 w.scatter(&welded, out);
+                // What the deformer leaves alone (held or pinned) keeps each copy's own incoming
+                // position, not the mean the weld solved with.
+                if let Some(incoming) = given {
+                    for ((o, p), &v) in out.iter_mut().zip(incoming).zip(&w.of_input) {
+                        if self.untouched(v as usize) {
+                            *o = *p;
+                        }
+                    }
+                }
             }
             None => {
                 for (o, p) in out.iter_mut().zip(positions) {

@@ -463,8 +463,24 @@ fn uniform(
             _ => return Ok(Err(format!("{index_name} is not an int[]"))),
         }
     } else {
-        let faces = r.cage_faces.iter().max().map_or(0, |&f| f as i32 + 1);
-        (0..faces).collect()
+        // One value per cage face, or the refined indices would point past the values.
+        let faces = r.cage_faces.iter().max().map_or(0, |&f| f as usize + 1);
+        let count = reader
+            .value(path, name, None)?
+            .map(|v| match crate::value::to_json(&v) {
+                serde_json::Value::Array(a) => Some(a.len()),
+                _ => None,
+            });
+        match count {
+            Some(Some(n)) if n == faces => {}
+            Some(Some(n)) => {
+                return Ok(Err(format!(
+                    "uniform with {n} values for {faces} faces is not refined"
+                )))
+            }
+            _ => return Ok(Err("uniform with no array value is not refined".into())),
+        }
+        (0..faces as i32).collect()
     };
     match r.face_data(1, &cage) {
         Ok(indices) => Ok(Ok(vec![Opinion {
@@ -571,7 +587,8 @@ fn skinning(
         .map_err(|e| UsdError::property(file, path, JOINT_INDICES, e))?;
     let meta = |e: openusd::Error| UsdError::property(file, path, JOINT_INDICES, e);
     let interp: Option<openusd::tf::Token> = attr.get_metadata("interpolation").map_err(meta)?;
-    if interp.as_ref().is_some_and(|t| t.as_str() == "constant") {
+    // No interpolation is USD's fallback, constant: rigid influences, which follow no point.
+    if interp.as_ref().is_none_or(|t| t.as_str() == "constant") {
         return Ok(());
     }
     let element: i32 = attr.get_metadata("elementSize").map_err(meta)?.unwrap_or(1);

@@ -207,3 +207,48 @@ fn a_reach_pins_what_lies_beyond_it() {
     assert!(near_moved > 1e-2 * dd);
     assert!(a.iter().all(|p| p.is_finite()));
 }
+
+/// A grid cut along a seam (the column x = 0.7 duplicated for the faces on its right, as glTF
+/// exports split vertices along UV seams): the cross over it binds, is the identity at rest, and
+/// the seam stays closed when posed.
+#[test]
+fn a_curvenet_across_a_seam_binds_and_keeps_it_closed() {
+    let base = grid(20, Tess::Quads);
+    let n = 20usize;
+    let col = 14usize;
+    let mut points = base.points.clone();
+    let mut copy_of = std::collections::HashMap::new();
+    for j in 0..=n {
+        let v = j * (n + 1) + col;
+        copy_of.insert(v as u32, points.len() as u32);
+        points.push(base.points[v]);
+    }
+    let mut indices = Vec::new();
+    for (f, face) in base.faces().enumerate() {
+        let right = f % n >= col;
+        indices.extend(face.iter().map(|&v| {
+            let v = if right {
+                *copy_of.get(&v).unwrap_or(&v)
+            } else {
+                v
+            };
+            v as i32
+        }));
+    }
+    let counts: Vec<i32> = base.face_counts.iter().map(|&c| c as i32).collect();
+    let mesh = PolyMesh::new(points, &counts, &indices).unwrap();
+    let cn = cross(0.3);
+    let d = bind(&mesh, &cn);
+    let mut out = vec![Vec3::ZERO; mesh.points.len()];
+    d.deform(&cn.points, &mut out).unwrap();
+    let identity = max_distance(&out, &mesh.points) / diagonal(&mesh);
+    d.deform(&pose(&cn, wrap(0.5)), &mut out).unwrap();
+    let open = copy_of
+        .iter()
+        .map(|(&a, &b)| out[a as usize].distance(out[b as usize]))
+        .fold(0.0f32, f32::max);
+    eprintln!("seam: identity {identity:.3e} D, posed seam gap {open:e}");
+    assert!(identity < 1e-6, "{identity:e} D");
+    assert_eq!(open, 0.0);
+    assert!(max_distance(&out, &mesh.points) > 1e-2 * diagonal(&mesh));
+}

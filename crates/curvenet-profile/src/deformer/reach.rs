@@ -3,13 +3,14 @@
 //! The method itself has no reach: the harmonic step spreads the curves' gradients over the whole
 //! mesh component they touch, so a curvenet on one arm turns the whole body a little wherever its
 //! posed curves disagree with the surface they come in on. A rig that profiles one region asks
-//! for a radius instead. Vertices farther than it from every rest sample are *pinned*: each
+//! for a radius instead. Vertices farther than it from every rest sample (samples are a fifth of
+//! an edge apart, so that is the distance to the curves within that) are *pinned*: each
 //! becomes a constraint of its own, with the identity gradient and the incoming position, so both
 //! solves treat it as a boundary value and the deformation fades to it inside the radius. K is
 //! built with the pins in place, once, like every other constraint.
 
 use crate::solve::{CornerSource, CutMesh};
-use glam::{DVec3, IVec3, Vec3};
+use glam::{DVec3, I64Vec3, Vec3};
 use std::collections::HashMap;
 
 /// The vertices of `points` farther than `radius` from every point of `samples`, ascending.
@@ -18,8 +19,15 @@ pub(crate) fn beyond(points: &[Vec3], samples: &[DVec3], radius: f64) -> Vec<u32
         return Vec::new();
     }
     // A hash grid of cell `radius`: a vertex's near samples are in its cell's 27-neighbourhood.
-    let cell = |p: DVec3| (p / radius).floor().as_ivec3();
-    let mut grid: HashMap<IVec3, Vec<DVec3>> = HashMap::new();
+    // Cells are i64 and clamped, so a tiny radius on a large mesh cannot overflow them.
+    const LIMIT: f64 = 1e15;
+    let cell = |p: DVec3| {
+        (p / radius)
+            .floor()
+            .clamp(DVec3::splat(-LIMIT), DVec3::splat(LIMIT))
+            .as_i64vec3()
+    };
+    let mut grid: HashMap<I64Vec3, Vec<DVec3>> = HashMap::new();
     for s in samples {
         grid.entry(cell(*s)).or_default().push(*s);
     }
@@ -29,7 +37,7 @@ pub(crate) fn beyond(points: &[Vec3], samples: &[DVec3], radius: f64) -> Vec<u32
         (-1..=1).any(|x| {
             (-1..=1).any(|y| {
                 (-1..=1).any(|z| {
-                    grid.get(&(c + IVec3::new(x, y, z)))
+                    grid.get(&(c + I64Vec3::new(x, y, z)))
                         .is_some_and(|ss| ss.iter().any(|s| s.distance_squared(p) <= r2))
                 })
             })
@@ -90,6 +98,9 @@ mod tests {
             "0 means no reach limit"
         );
         assert!(beyond(&points, &[], 1.0).is_empty());
+        // A radius tiny for the mesh's scale: grid cells far past i32, no overflow.
+        let far = [Vec3::splat(1e6), Vec3::splat(-1e6)];
+        assert_eq!(beyond(&far, &[DVec3::ZERO], 1e-12), vec![0, 1]);
     }
 
     #[test]

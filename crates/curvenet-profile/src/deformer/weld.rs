@@ -1,10 +1,16 @@
-//! Welding vertices that share a position before the deformer sees the mesh.
+//! Welding seams before the deformer sees the mesh.
 //!
 //! Meshes exported for real-time use (glTF, hence many USD assets) split vertices along UV and
 //! normal seams: the surface is closed, but its topology has a boundary along every seam, and a
 //! curve drawn across a seam would "run off the mesh". The deformer binds and solves on the
-//! welded mesh — one vertex per distinct position — and every copy of a welded vertex takes its
-//! result, so seams stay closed as they were.
+//! welded mesh and every copy of a welded vertex takes its result, so seams stay closed.
+//!
+//! Only seams are welded: two boundary edges (each used by one face) whose end points coincide
+//! exactly, in opposite directions — the two sides of one cut through a surface — and only where
+//! that pairing is unambiguous. Vertices that merely share a position (a double-sided card's two
+//! faces, separate shells touching) are left apart. Surfaces modelled touching along an open edge
+//! at bind time (closed lips with coincident vertices) look exactly like a seam and are sewn
+//! where the curvenet reaches them; model a gap, or keep them in separate meshes.
 
 use curvenet_geom::mesh::PolyMesh;
 use glam::Vec3;
@@ -19,24 +25,79 @@ pub struct Weld {
     pub first_input: Vec<u32>,
 }
 
+fn key(p: Vec3) -> [u32; 3] {
+    // +0.0 and -0.0 are one position.
+    (p + Vec3::ZERO).to_array().map(f32::to_bits)
+}
+
+fn find(parent: &mut [u32], mut v: u32) -> u32 {
+    while parent[v as usize] != v {
+        let up = parent[parent[v as usize] as usize];
+        parent[v as usize] = up;
+        v = up;
+    }
+    v
+}
+
 impl Weld {
-    /// Welds exactly coincident vertices of `mesh` (bitwise equal positions: seams repeat the
-    /// same value) and returns the welded mesh, or `None` when nothing coincides.
+    /// Welds the seams of `mesh` and returns the welded mesh, or `None` when it has none.
     pub fn new(mesh: &PolyMesh) -> Option<(Weld, PolyMesh)> {
-        let mut index: HashMap<[u32; 3], u32> = HashMap::with_capacity(mesh.points.len());
+        // Directed edges of every face, and how many faces use each undirected edge.
+        let mut directed: Vec<(u32, u32)> = Vec::with_capacity(mesh.face_indices.len());
+        for face in mesh.faces() {
+            for (k, &a) in face.iter().enumerate() {
+                directed.push((a, face[(k + 1) % face.len()]));
+            }
+        }
+        let mut uses: HashMap<(u32, u32), u32> = HashMap::with_capacity(directed.len());
+        for &(a, b) in &directed {
+            *uses.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+        // Boundary edges by the positions of their ends, in their direction.
+        let point = |v: u32| mesh.points.get(v as usize).copied().unwrap_or(Vec3::NAN);
+        let mut by_ends: HashMap<([u32; 3], [u32; 3]), Vec<(u32, u32)>> = HashMap::new();
+        for &(a, b) in &directed {
+            if uses.get(&(a.min(b), a.max(b))) == Some(&1) {
+                by_ends
+                    .entry((key(point(a)), key(point(b))))
+                    .or_default()
+                    .push((a, b));
+            }
+        }
+        let mut parent: Vec<u32> = (0..mesh.points.len() as u32).collect();
+        let mut welded_any = false;
+        for (ends, here) in &by_ends {
+            let Some(there) = by_ends.get(&(ends.1, ends.0)) else {
+                continue;
+            };
+            // One edge each way: a seam. More is ambiguous (a non-manifold stack); leave it.
+            let ([(a, b)], [(c, d)]) = (here.as_slice(), there.as_slice()) else {
+                continue;
+            };
+            if a == d || b == c {
+                continue;
+            }
+            for (u, v) in [(*a, *d), (*b, *c)] {
+                let (ru, rv) = (find(&mut parent, u), find(&mut parent, v));
+                if ru != rv {
+                    parent[ru.max(rv) as usize] = ru.min(rv);
+                    welded_any = true;
+                }
+            }
+        }
+        if !welded_any {
+            return None;
+        }
+        let mut index = vec![u32::MAX; mesh.points.len()];
         let mut of_input = Vec::with_capacity(mesh.points.len());
         let mut first_input = Vec::new();
-        for (i, p) in mesh.points.iter().enumerate() {
-            // +0.0 and -0.0 are one position.
-            let key = (*p + Vec3::ZERO).to_array().map(f32::to_bits);
-            let w = *index.entry(key).or_insert_with(|| {
-                first_input.push(i as u32);
-                (first_input.len() - 1) as u32
-            });
-            of_input.push(w);
-        }
-        if first_input.len() == mesh.points.len() {
-            return None;
+        for v in 0..mesh.points.len() as u32 {
+            let root = find(&mut parent, v) as usize;
+            if index[root] == u32::MAX {
+                index[root] = first_input.len() as u32;
+                first_input.push(v);
+            }
+            of_input.push(index[root]);
         }
         let points = first_input
             .iter()
@@ -116,6 +177,36 @@ mod tests {
         assert_eq!(out[4], Vec3::new(2.0, 0.0, 0.0));
         let back = weld.gather(&out);
         assert_eq!(back, moved);
+    }
+
+    #[test]
+    fn touching_surfaces_that_are_no_seam_stay_apart() {
+        // A double-sided card: two triangles on the same three points, wound opposite ways.
+        // Their edges coincide in opposite directions but the vertices are shared already; and
+        // two quads meeting at one corner only share a position, no edge.
+        let points = vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(2.0, 1.0, 0.0),
+            Vec3::new(2.0, 2.0, 0.0),
+            Vec3::new(1.0, 2.0, 0.0),
+        ];
+        let corner = PolyMesh::new(points, &[4, 4], &[0, 1, 2, 3, 4, 5, 6, 7]).unwrap();
+        assert!(Weld::new(&corner).is_none(), "a shared corner is no seam");
+        // Two coincident edges both wound the same way (a fold, not a cut): no seam either.
+        let points = vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, -1.0, 0.0),
+        ];
+        let same_way = PolyMesh::new(points, &[3, 3], &[0, 1, 2, 3, 4, 5]).unwrap();
+        assert!(Weld::new(&same_way).is_none());
     }
 
     #[test]
