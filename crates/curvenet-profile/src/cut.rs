@@ -117,7 +117,7 @@ pub enum CutError {
         knot: u32,
         distance: f64,
     },
-    #[error("unsupported: {what} (sample {sample:?}, face {face:?})")]
+    #[error("unsupported: {what}{}", where_text(*sample, *face))]
     Unsupported {
         what: &'static str,
         sample: Option<usize>,
@@ -131,6 +131,16 @@ pub enum CutError {
     TooLarge,
     #[error("the cut mesh is invalid: {0}")]
     Solve(#[from] SolveError),
+}
+
+/// " (sample 12, face 40)", naming what is known, for [`CutError::Unsupported`].
+fn where_text(sample: Option<usize>, face: Option<usize>) -> String {
+    match (sample, face) {
+        (Some(s), Some(f)) => format!(" (sample {s}, face {f})"),
+        (Some(s), None) => format!(" (sample {s})"),
+        (None, Some(f)) => format!(" (face {f})"),
+        (None, None) => String::new(),
+    }
 }
 
 /// Binding settings.

@@ -10,7 +10,7 @@
 //! 3. **sampling**: [`sampling::sample`] with the mesh's mean edge length, then the rest sample
 //!    positions q̆;
 //! 4. **frames**: the rest frames ([`frames::frames`], normals from the surface);
-//! 5. **cut**: [`cut::bind`], the cut mesh and each sample's surface point p̆ (offset p̆ − q̆);
+//! 5. **cut**: [`cut::bind_on`] (on the same surface), the cut mesh and each sample's surface point p̆ (offset p̆ − q̆);
 //! 6. **solve**: [`ProfileSolver::new`], assembling and factoring K = VᵀLV once.
 //!
 //! [`ProfileDeformer::deform`] then, per frame, for a posed control-point pool:

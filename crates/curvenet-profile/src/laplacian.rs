@@ -214,7 +214,7 @@ pub fn polygon_laplacian_into(
     // forming Q: expanding the product gives, for corners i and k,
     //   (QᵀQ)_ik = (DᵀD)_ik − d_i·g_k − d_k·g_i + g_i·(M g_k),
     // where DᵀD is 2 on the diagonal and −1 between cyclic neighbours, d_i = e_{i−1} − e_i is
-    // column i of Dᵀ applied to the edges, and M = Σ_j e_j e_jᵀ. That is O(n²) per face instead
+    // row i of DᵀE (Dᵀ applied to the edges), and M = Σ_j e_j e_jᵀ. That is O(n²) per face instead
     // of the O(n³) product, which mattered for large n-gons (a 400-gon cap cost more than the
     // rest of a 94k-vertex mesh).
     let edge = |j: usize| corners[(j + 1) % n] - corners[j];
@@ -451,6 +451,46 @@ pub(crate) mod tests {
                 ],
             ),
         ]
+    }
+
+    /// The O(n²) expansion of QᵀQ against forming Q = D − EG and multiplying it out, on
+    /// non-planar, uneven n-gons.
+    #[test]
+    fn the_expanded_product_equals_the_definition() {
+        let mut rng = Lcg(0x5eed);
+        for n in 3..=12 {
+            let corners: Vec<DVec3> = (0..n)
+                .map(|i| {
+                    let a = std::f64::consts::TAU * (i as f64 + 0.3 * rng.signed()) / n as f64;
+                    let r = 1.0 + 0.2 * rng.signed();
+                    DVec3::new(r * a.cos(), r * a.sin(), 0.3 * rng.signed())
+                })
+                .collect();
+            let lambda = 0.7;
+            let (mut l, mut g) = (Vec::new(), Vec::new());
+            let area = polygon_laplacian_into(&corners, lambda, &mut l, &mut g)
+                .unwrap()
+                .length();
+            let mut q = vec![0.0; n * n];
+            for j in 0..n {
+                let e = corners[(j + 1) % n] - corners[j];
+                for k in 0..n {
+                    q[j * n + k] = -e.dot(g[k]);
+                }
+                q[j * n + j] -= 1.0;
+                q[j * n + (j + 1) % n] += 1.0;
+            }
+            for i in 0..n {
+                for k in 0..n {
+                    let qq: f64 = (0..n).map(|j| q[j * n + i] * q[j * n + k]).sum();
+                    let want = area * g[i].dot(g[k]) + lambda * qq;
+                    assert!(
+                        (l[i * n + k] - want).abs() < 1e-12 * (1.0 + want.abs()),
+                        "n = {n}, ({i}, {k})"
+                    );
+                }
+            }
+        }
     }
 
     #[test]

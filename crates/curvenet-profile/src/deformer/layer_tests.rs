@@ -196,15 +196,37 @@ fn a_reach_pins_what_lies_beyond_it() {
             "{what}: the reach is what holds them"
         );
     }
-    // Near the curves the pose still reaches the mesh: the curve reproduction is unchanged.
+    // Near the curves the pose still reaches the mesh as it does without a reach, and the
+    // mesh in between fades to the pinned region without tearing (no edge stretched far).
     let mut a = vec![Vec3::ZERO; mesh.points.len()];
     d.deform(&posed, &mut a).unwrap();
-    let near_moved = a
-        .iter()
-        .zip(&mesh.points)
-        .map(|(p, q)| f64::from(p.distance(*q)))
-        .fold(0.0, f64::max);
-    assert!(near_moved > 1e-2 * dd);
+    let mut b = vec![Vec3::ZERO; mesh.points.len()];
+    free.deform(&posed, &mut b).unwrap();
+    let near = |p: Vec3| samples.iter().any(|s| s.distance(p.as_dvec3()) < 0.01);
+    let (mut with_reach, mut without, mut near_count) = (0.0f64, 0.0f64, 0);
+    for (i, p) in mesh.points.iter().enumerate() {
+        if near(*p) {
+            near_count += 1;
+            with_reach = with_reach.max(f64::from(a[i].distance(*p)));
+            without = without.max(f64::from(b[i].distance(*p)));
+        }
+    }
+    let stretch = mesh
+        .faces()
+        .flat_map(|f| (0..f.len()).map(move |k| (f[k] as usize, f[(k + 1) % f.len()] as usize)))
+        .map(|(u, v)| a[u].distance(a[v]) / mesh.points[u].distance(mesh.points[v]))
+        .fold(0.0f32, f32::max);
+    eprintln!(
+        "reach: {near_count} vertices on the curves move {:.3e} D ({:.3e} D without a reach); \
+         worst edge stretch {stretch:.2}",
+        with_reach / dd,
+        without / dd
+    );
+    assert!(
+        near_count > 0 && with_reach > 0.5 * without,
+        "{with_reach} vs {without}"
+    );
+    assert!(stretch < 2.0, "{stretch}");
     assert!(a.iter().all(|p| p.is_finite()));
 }
 

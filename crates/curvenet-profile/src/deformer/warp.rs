@@ -10,7 +10,6 @@
 
 use crate::cut::SurfaceLocation;
 use crate::frames::smallest_rotation;
-use curvenet_geom::surface::{Surface, SurfaceError};
 use glam::{DMat3, DVec3, Vec3};
 
 /// A point of the projection-pose surface held by three input vertices and weights, so the same
@@ -49,34 +48,6 @@ impl Anchor {
         }
     }
 
-    /// The closest point of `surface` to `p`, with weights recomputed in f64 (the surface answers
-    /// in f32, which would leave 1e-7 of slack in every warped corner).
-    pub fn closest(surface: &Surface, p: DVec3) -> Result<Anchor, SurfaceError> {
-        let hit = surface.closest(p.as_vec3())?;
-        let tri =
-            surface
-                .triangles()
-                .get(hit.triangle)
-                .copied()
-                .ok_or(SurfaceError::FaceOutOfRange {
-                    face: hit.triangle,
-                    faces: surface.triangles().len(),
-                })?;
-        let corner = |i: usize| {
-            surface
-                .points()
-                .get(tri[i] as usize)
-                .map(|q| q.as_dvec3())
-                .unwrap_or(DVec3::NAN)
-        };
-        let weights = barycentric(p, [corner(0), corner(1), corner(2)])
-            .unwrap_or(hit.barycentric.map(f64::from));
-        Ok(Anchor {
-            vertices: tri,
-            weights,
-        })
-    }
-
     /// The anchored point on a copy of the mesh with vertex positions `points`.
     pub fn at(&self, points: &[Vec3]) -> Option<DVec3> {
         let mut out = DVec3::ZERO;
@@ -99,20 +70,6 @@ impl Anchor {
     }
 }
 
-/// Weights of the point of triangle `t`'s plane nearest `p`, or `None` for a degenerate triangle.
-fn barycentric(p: DVec3, t: [DVec3; 3]) -> Option<[f64; 3]> {
-    let (e0, e1, d) = (t[1] - t[0], t[2] - t[0], p - t[0]);
-    let (d00, d01, d11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
-    let (d20, d21) = (d.dot(e0), d.dot(e1));
-    let det = d00 * d11 - d01 * d01;
-    if !det.is_finite() || det.abs() <= f64::EPSILON * d00 * d11 {
-        return None;
-    }
-    let v = (d11 * d20 - d01 * d21) / det;
-    let w = (d00 * d21 - d01 * d20) / det;
-    Some([1.0 - v - w, v, w])
-}
-
 /// The rotation carrying the bind-time normal of an anchor's triangle to its incoming normal;
 /// identity where either is degenerate.
 pub(crate) fn turn(bind: DVec3, incoming: DVec3) -> DMat3 {
@@ -126,38 +83,40 @@ pub(crate) fn turn(bind: DVec3, incoming: DVec3) -> DMat3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use curvenet_geom::mesh::PolyMesh;
-
-    fn square() -> PolyMesh {
-        PolyMesh::new(
-            vec![
-                Vec3::new(0.0, 0.0, 0.0),
-                Vec3::new(1.0, 0.0, 0.0),
-                Vec3::new(1.0, 1.0, 0.0),
-                Vec3::new(0.0, 1.0, 0.0),
-            ],
-            &[4],
-            &[0, 1, 2, 3],
-        )
-        .unwrap()
-    }
 
     #[test]
     fn anchors_follow_an_affine_map_of_the_mesh() {
-        let mesh = square();
-        let surface = Surface::new(&mesh).unwrap();
-        let p = DVec3::new(0.3, 0.7, 0.0);
-        let a = Anchor::closest(&surface, p).unwrap();
-        assert!((a.at(&mesh.points).unwrap() - p).length() < 1e-12);
-        // Barycentric interpolation commutes with affine maps.
+        let points = vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 1.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ];
         let map = |q: DVec3| DVec3::new(2.0 * q.x + q.y, q.z - 1.0, 3.0 * q.y + 0.5);
-        let moved: Vec<Vec3> = mesh
-            .points
-            .iter()
-            .map(|q| map(q.as_dvec3()).as_vec3())
-            .collect();
-        assert!((a.at(&moved).unwrap() - map(p)).length() < 1e-6);
-        let v = Anchor::vertex(2);
+        let moved: Vec<Vec3> = points.iter().map(|q| map(q.as_dvec3()).as_vec3()).collect();
+        // A face point, an edge point and a vertex, as the cut gives them.
+        let face = Anchor::from_location(&SurfaceLocation::Face {
+            face: 0,
+            vertices: [0, 1, 2],
+            barycentric: [0.3, 0.5, 0.2],
+        });
+        let p =
+            points[0].as_dvec3() * 0.3 + points[1].as_dvec3() * 0.5 + points[2].as_dvec3() * 0.2;
+        assert!((face.at(&points).unwrap() - p).length() < 1e-12);
+        // Barycentric interpolation commutes with affine maps.
+        assert!((face.at(&moved).unwrap() - map(p)).length() < 1e-6);
+        let edge = Anchor::from_location(&SurfaceLocation::Edge {
+            edge: [1, 2],
+            s: 0.25,
+        });
+        let q = points[1].as_dvec3().lerp(points[2].as_dvec3(), 0.25);
+        assert!((edge.at(&moved).unwrap() - map(q)).length() < 1e-6);
+        assert_eq!(
+            edge.normal(&points),
+            Some(DVec3::ZERO),
+            "an edge anchor has no triangle"
+        );
+        let v = Anchor::from_location(&SurfaceLocation::Vertex(2));
         assert_eq!(v.at(&moved).unwrap(), moved[2].as_dvec3());
         assert!(Anchor::vertex(9).at(&moved).is_none());
     }

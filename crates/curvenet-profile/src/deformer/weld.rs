@@ -25,7 +25,10 @@ pub struct Weld {
     pub first_input: Vec<u32>,
 }
 
-fn key(p: Vec3) -> [u32; 3] {
+/// A position, bit for bit.
+type Key = [u32; 3];
+
+fn key(p: Vec3) -> Key {
     // +0.0 and -0.0 are one position.
     (p + Vec3::ZERO).to_array().map(f32::to_bits)
 }
@@ -55,7 +58,7 @@ impl Weld {
         }
         // Boundary edges by the positions of their ends, in their direction.
         let point = |v: u32| mesh.points.get(v as usize).copied().unwrap_or(Vec3::NAN);
-        let mut by_ends: HashMap<([u32; 3], [u32; 3]), Vec<(u32, u32)>> = HashMap::new();
+        let mut by_ends: HashMap<(Key, Key), Vec<(u32, u32)>> = HashMap::new();
         for &(a, b) in &directed {
             if uses.get(&(a.min(b), a.max(b))) == Some(&1) {
                 by_ends
