@@ -101,7 +101,7 @@ pub enum CutError {
     BadOptions(f64),
     #[error("sample {sample} (curve {curve}) is not finite")]
     NonFiniteSample { sample: usize, curve: usize },
-    #[error("sample {sample} (curve {curve}) is {distance} from the surface, farther than the tolerance {tolerance}")]
+    #[error("sample {sample} (curve {curve}) is {distance:.3e} from the surface, farther than the tolerance {tolerance:.3e}")]
     TooFar {
         sample: usize,
         curve: usize,
