@@ -90,27 +90,18 @@ fn animate(base: &[Vec3], t: f32) -> Vec<Vec3> {
 }
 
 fn curvenet(pool: Vec<Vec3>, splines: Vec<[u32; 4]>, dropoff: f32) -> Curvenet {
+    // The schema's fallbacks but for what the benchmark sets.
+    let fallback = Curvenet::new(Basis::Bezier);
     Curvenet {
         points: pool,
         splines,
-        basis: Basis::Bezier,
-        samples_per_spline: 0,
         deformer: DeformerMethod::Wire,
         rest_pose: RestPose::Preceding,
-        order: 0,
-        envelope: 1.0,
-        surface_tolerance: 0.0,
         wire: WireParams {
             dropoff_distance: dropoff,
-            spline_dropoff_distances: vec![],
-            scale: 1.0,
-            spline_scales: vec![],
-            rotation: 1.0,
-            tension: 1.0,
-            crossing_effect: 0.0,
-            local_influence: 0.0,
+            ..fallback.wire.clone()
         },
-        ..Curvenet::new(Basis::Bezier)
+        ..fallback
     }
 }
 

@@ -30,30 +30,15 @@
 //!
 //! ```
 //! use curvenet_deform::wire::WireBinding;
-//! use curvenet_model::{Basis, Curvenet, DeformerMethod, RestPose, WireParams};
+//! use curvenet_model::{Basis, Curvenet, DeformerMethod};
 //! use glam::Vec3;
 //!
 //! let pool: Vec<Vec3> = (0..4).map(|i| Vec3::new(i as f32, 0.0, 0.0)).collect();
+//! // One straight spline, every setting at the schema's fallback (drop-off distance 1).
 //! let curvenet = Curvenet {
 //!     points: pool.clone(),
 //!     splines: vec![[0, 1, 2, 3]],
-//!     basis: Basis::Bezier,
-//!     samples_per_spline: 0,
 //!     deformer: DeformerMethod::Wire,
-//!     rest_pose: RestPose::Preceding,
-//!     order: 0,
-//!     envelope: 1.0,
-//!     surface_tolerance: 0.0,
-//!     wire: WireParams {
-//!         dropoff_distance: 1.0,
-//!         spline_dropoff_distances: vec![],
-//!         scale: 1.0,
-//!         spline_scales: vec![],
-//!         rotation: 1.0,
-//!         tension: 1.0,
-//!         crossing_effect: 0.0,
-//!         local_influence: 0.0,
-//!     },
 //!     ..Curvenet::new(Basis::Bezier)
 //! };
 //! let binding = WireBinding::new(&curvenet)?;

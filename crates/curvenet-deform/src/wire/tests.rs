@@ -20,30 +20,17 @@ impl Rng {
     }
 }
 
+/// Maya's defaults, which are the schema's fallbacks.
 fn params() -> WireParams {
-    WireParams {
-        dropoff_distance: 1.0,
-        spline_dropoff_distances: vec![],
-        scale: 1.0,
-        spline_scales: vec![],
-        rotation: 1.0,
-        tension: 1.0,
-        crossing_effect: 0.0,
-        local_influence: 0.0,
-    }
+    Curvenet::new(Basis::Bezier).wire
 }
 
 fn curvenet(points: Vec<Vec3>, splines: Vec<[u32; 4]>, wire: WireParams) -> Curvenet {
     Curvenet {
         points,
         splines,
-        basis: Basis::Bezier,
-        samples_per_spline: 0,
         deformer: DeformerMethod::Wire,
         rest_pose: RestPose::Preceding,
-        order: 0,
-        envelope: 1.0,
-        surface_tolerance: 0.0,
         wire,
         ..Curvenet::new(Basis::Bezier)
     }
