@@ -86,3 +86,29 @@ def test_requested_frames_only(tmp_path):
     times = stage.GetRootLayer().ListTimeSamplesForPath(mesh.AppendProperty("points"))
     assert list(times) == [5, 6, 7, 8, 9]
     assert stage.GetStartTimeCode() == 5 and stage.GetEndTimeCode() == 9
+
+
+def test_written_files_follow_the_umask_and_rewrites_keep_their_mode(tmp_path):
+    """Bakes and edited layers are files colleagues and render nodes read: a new one gets the mode
+    any new file gets under the umask (not a temporary file's 0600), and a rewritten one — the
+    shot layer `create` sublayers a new rig layer into — keeps the mode it had."""
+    import shutil
+    import stat
+
+    shot_dir = tmp_path / "arm"
+    shutil.copytree(cli.EXAMPLE_SHOT.parent, shot_dir)
+    shot = shot_dir / "shot.usda"
+    os.chmod(shot, 0o640)
+    mode = lambda p: stat.S_IMODE(os.stat(p).st_mode)
+    old = os.umask(0o022)
+    try:
+        cli.run("bake", shot, "-o", tmp_path / "baked.usdc", "--frames", "1:2")
+        assert mode(tmp_path / "baked.usdc") == 0o644
+        cli.run("create", shot, "/Arm/NewNet", "--mesh", "/Arm/Mesh", "--layer", shot_dir / "rig_new.usda")
+        assert mode(shot_dir / "rig_new.usda") == 0o644
+        assert mode(shot) == 0o640
+        os.umask(0o077)
+        cli.run("bake", shot, "-o", tmp_path / "private.usda", "--frames", "1:2")
+        assert mode(tmp_path / "private.usda") == 0o600
+    finally:
+        os.umask(old)

@@ -1,7 +1,7 @@
 //! Binding knots to joints (thesis §4.2.6), with their tangent handles following.
 
-use crate::bindings::{normalise, Influence};
 use crate::error::AuthorError;
+use crate::influences::{normalise, Influence};
 use crate::net::{handle_slot, BoundCurvenet};
 
 impl BoundCurvenet {
@@ -14,7 +14,7 @@ impl BoundCurvenet {
             let mut inf: Vec<Influence> = Vec::with_capacity(joints.len());
             for &(name, weight) in joints {
                 let j = net
-                    .bindings
+                    .influences
                     .joint_index(name)
                     .ok_or_else(|| AuthorError::UnknownJoint(name.to_string()))?;
                 if !weight.is_finite() || weight < 0.0 {
@@ -50,7 +50,7 @@ impl BoundCurvenet {
                     names
                         .iter()
                         .map(|n| {
-                            net.bindings
+                            net.influences
                                 .joint_index(n)
                                 .ok_or_else(|| AuthorError::UnknownJoint(n.to_string()))
                         })
@@ -62,7 +62,7 @@ impl BoundCurvenet {
                 let inf = match &remove {
                     None => Vec::new(),
                     Some(r) => {
-                        let kept: Vec<Influence> = net.bindings.influences[k as usize]
+                        let kept: Vec<Influence> = net.influences.per_point[k as usize]
                             .iter()
                             .copied()
                             .filter(|(j, _)| !r.contains(j))
@@ -80,10 +80,10 @@ impl BoundCurvenet {
     fn set_knot_influences(&mut self, knot: u32, inf: &[Influence]) -> Result<(), AuthorError> {
         let incident = self.splines_at(knot)?;
         let basis = self.basis();
-        self.bindings.influences[knot as usize] = inf.to_vec();
+        self.influences.per_point[knot as usize] = inf.to_vec();
         for (s, end) in incident {
             let h = self.curvenet.splines[s][handle_slot(basis, end)];
-            self.bindings.influences[h as usize] = inf.to_vec();
+            self.influences.per_point[h as usize] = inf.to_vec();
         }
         Ok(())
     }

@@ -158,7 +158,7 @@ impl BoundCurvenet {
         let k0 = knot(self, &a, p0)?;
         let k3 = knot(self, &b, p3)?;
         let handle = |net: &mut BoundCurvenet, k: u32, p: Vec3| {
-            let inf = net.bindings.influences[k as usize].clone();
+            let inf = net.influences.per_point[k as usize].clone();
             let w = net.widths[k as usize];
             net.push_point(p, inf, w)
         };

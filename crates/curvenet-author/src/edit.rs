@@ -1,8 +1,8 @@
 //! Editing the network: deleting splines (algorithm 10), merging knots (algorithm 12), separating
 //! a knot (algorithm 13) and sliding a knot along the surface (§4.2.4, "make live").
 
-use crate::bindings::blend;
 use crate::error::{AuthorError, End};
+use crate::influences::blend;
 use crate::net::{bez_handle, bez_knot, knot_slot, tangent_direction, BoundCurvenet, Remap};
 use curvenet_geom::{Surface, SurfacePoint};
 use glam::Vec3;
@@ -70,7 +70,7 @@ impl BoundCurvenet {
             let survivor = ks[0];
             let parts: Vec<_> = ks
                 .iter()
-                .map(|&k| (net.bindings.of_point(k), 1.0))
+                .map(|&k| (net.influences.of_point(k), 1.0))
                 .collect();
             let inf = blend(&parts);
             let width = ks
@@ -90,11 +90,11 @@ impl BoundCurvenet {
                 }
             }
             net.widths[survivor as usize] = width;
-            net.bindings.influences[survivor as usize] = inf.clone();
+            net.influences.per_point[survivor as usize] = inf.clone();
             for &(s, end, b) in &edited {
                 net.write_bezier(s, b);
                 let h = net.handle_of(s, end)? as usize;
-                net.bindings.influences[h] = inf.clone();
+                net.influences.per_point[h] = inf.clone();
                 net.widths[h] = width;
             }
             let keep = vec![true; net.num_splines()];
@@ -124,7 +124,7 @@ impl BoundCurvenet {
                 }
                 let copy = net.push_point(
                     net.curvenet.points[knot as usize],
-                    net.bindings.influences[knot as usize].clone(),
+                    net.influences.per_point[knot as usize].clone(),
                     net.widths[knot as usize],
                 )?;
                 net.curvenet.splines[s][knot_slot(basis, end)] = copy;

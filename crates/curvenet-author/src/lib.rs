@@ -4,7 +4,7 @@
 //!
 //! The unit of work is a [`BoundCurvenet`]: a [`curvenet_model::Curvenet`] (a pool of control
 //! points in the projection pose plus four indices per cubic spline), the joint binding of every
-//! control point ([`Bindings`], UsdSkel's model: a few weighted joints per point) and every
+//! control point ([`PointInfluences`], UsdSkel's model: a few weighted joints per point) and every
 //! point's display width (the `widths` a USD viewer draws the control spheres with). Splines
 //! connect only where they share a knot index. Knots are a spline's ends (Bézier slots 0 and 3,
 //! Catmull-Rom 1 and 2); the other two slots are the spline's tangent handles (for Catmull-Rom,
@@ -59,24 +59,22 @@
 //!   constraint.
 
 pub mod bind;
-pub mod bindings;
 pub mod draw;
 pub mod edit;
 pub mod error;
+pub mod influences;
 pub mod mirror;
 pub mod net;
 pub mod sizing;
 pub mod split;
 
-pub use bindings::{mirror_joint_name, Bindings, Influence, Primvars};
 pub use edit::Merged;
 pub use error::{AuthorError, End, InvariantError};
+pub use influences::{mirror_joint_name, Influence, PointInfluences};
 pub use mirror::{Mirrored, Plane};
 pub use net::{empty_curvenet, handle_slot, knot_slot, BoundCurvenet, Remap, Role};
 pub use sizing::{HandleSizing, Options, SnapTolerance};
 pub use split::{nearest_parameter, Split, SplitAt};
 
-#[cfg(test)]
-mod testmesh;
 #[cfg(test)]
 mod tests;

@@ -1,9 +1,9 @@
 //! Mirroring splines across a plane (the thesis' further-work list), with joint bindings mapped to
 //! the other side by name.
 
-use crate::bindings::{mirror_joint_name, Influence};
 use crate::draw::spline_indices;
 use crate::error::{AuthorError, End};
+use crate::influences::{mirror_joint_name, Influence};
 use crate::net::{bez_handle, bez_knot, BoundCurvenet};
 use crate::sizing::Options;
 use curvenet_geom::Surface;
@@ -88,7 +88,7 @@ impl BoundCurvenet {
     /// half-mirrored rig connects to what is already there). Knots mirrored in one call stay
     /// connected as their originals were. Handles are reflected and carried by their knot's
     /// snap. A mirror image that is already in the curvenet (same knots, handles within the
-    /// radius) is not added again, so mirroring twice adds nothing the second time. Bindings map
+    /// radius) is not added again, so mirroring twice adds nothing the second time. PointInfluences map
     /// to the other side's joints by [`mirror_joint_name`]; an error if that joint is missing.
     pub fn mirror_splines(
         &mut self,
@@ -161,7 +161,7 @@ impl BoundCurvenet {
                     continue;
                 }
                 let handle = |net: &mut BoundCurvenet, k: u32, p: Vec3| {
-                    let inf = net.bindings.influences[k as usize].clone();
+                    let inf = net.influences.per_point[k as usize].clone();
                     let w = net.widths[k as usize];
                     net.push_point(p, inf, w)
                 };
@@ -202,25 +202,25 @@ impl BoundCurvenet {
             let mirrored: Vec<Vec<Influence>> = (0..net.num_points() as u32)
                 .map(|p| net.mirror_influences(p))
                 .collect::<Result<_, _>>()?;
-            net.bindings.influences = mirrored;
+            net.influences.per_point = mirrored;
             Ok(())
         })
     }
 
     /// Point `p`'s influences with every joint replaced by its mirror-named joint.
     fn mirror_influences(&self, p: u32) -> Result<Vec<Influence>, AuthorError> {
-        self.bindings
+        self.influences
             .of_point(p)
             .iter()
             .map(|&(j, w)| {
                 let name = self
-                    .bindings
+                    .influences
                     .joints
                     .get(j as usize)
                     .cloned()
                     .unwrap_or_default();
                 let other = mirror_joint_name(&name);
-                match self.bindings.joint_index(&other) {
+                match self.influences.joint_index(&other) {
                     Some(m) => Ok((m, w)),
                     None => Err(AuthorError::UnmirroredJoint {
                         joint: name,

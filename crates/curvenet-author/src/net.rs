@@ -1,8 +1,8 @@
 //! [`BoundCurvenet`]: a curvenet, its joint bindings and its control-point display sizes, kept
 //! consistent by every operation.
 
-use crate::bindings::{Bindings, Influence};
 use crate::error::{AuthorError, End, InvariantError};
+use crate::influences::{Influence, PointInfluences};
 use crate::sizing::HandleSizing;
 use curvenet_geom::{CubicBezier, Surface};
 use curvenet_model::{Basis, Curvenet};
@@ -16,7 +16,7 @@ use glam::Vec3;
 #[derive(Clone, Debug, PartialEq)]
 pub struct BoundCurvenet {
     pub(crate) curvenet: Curvenet,
-    pub(crate) bindings: Bindings,
+    pub(crate) influences: PointInfluences,
     pub(crate) widths: Vec<f32>,
 }
 
@@ -77,28 +77,6 @@ pub(crate) fn slot_end(basis: Basis, slot: usize) -> (End, bool) {
     (end, is_knot)
 }
 
-/// Bézier control points of a spline's four control points.
-pub(crate) fn to_bezier(basis: Basis, p: [Vec3; 4]) -> [Vec3; 4] {
-    match basis {
-        Basis::Bezier => p,
-        Basis::CatmullRom => CubicBezier::from_catmull_rom(p).0,
-    }
-}
-
-/// The four control points in `basis` that trace Bézier `b` exactly. Any cubic is a Catmull-Rom
-/// span: its ends are the knots and the outer points are set by the end tangents.
-pub(crate) fn from_bezier(basis: Basis, b: [Vec3; 4]) -> [Vec3; 4] {
-    match basis {
-        Basis::Bezier => b,
-        Basis::CatmullRom => [
-            b[3] - (b[1] - b[0]) * 6.0,
-            b[0],
-            b[3],
-            b[0] + (b[3] - b[2]) * 6.0,
-        ],
-    }
-}
-
 /// Bézier slot of a spline end's knot (0 / 3) and handle (1 / 2).
 pub(crate) fn bez_knot(end: End) -> usize {
     match end {
@@ -119,7 +97,7 @@ impl BoundCurvenet {
     pub fn new(basis: Basis, joints: Vec<String>) -> Result<BoundCurvenet, AuthorError> {
         let net = BoundCurvenet {
             curvenet: empty_curvenet(basis),
-            bindings: Bindings::unbound(joints, 0),
+            influences: PointInfluences::unbound(joints, 0),
             widths: Vec::new(),
         };
         net.validate()?;
@@ -130,28 +108,28 @@ impl BoundCurvenet {
     /// width per point, and checks every invariant of [`BoundCurvenet::validate`].
     pub fn from_parts(
         curvenet: Curvenet,
-        bindings: Bindings,
+        influences: PointInfluences,
         widths: Vec<f32>,
     ) -> Result<BoundCurvenet, AuthorError> {
         let net = BoundCurvenet {
             curvenet,
-            bindings,
+            influences,
             widths,
         };
         net.validate()?;
         Ok(net)
     }
 
-    pub fn into_parts(self) -> (Curvenet, Bindings, Vec<f32>) {
-        (self.curvenet, self.bindings, self.widths)
+    pub fn into_parts(self) -> (Curvenet, PointInfluences, Vec<f32>) {
+        (self.curvenet, self.influences, self.widths)
     }
 
     pub fn curvenet(&self) -> &Curvenet {
         &self.curvenet
     }
 
-    pub fn bindings(&self) -> &Bindings {
-        &self.bindings
+    pub fn influences(&self) -> &PointInfluences {
+        &self.influences
     }
 
     /// Display size (USD `widths`, a diameter) of every control point.
@@ -269,7 +247,7 @@ impl BoundCurvenet {
                 width: self.widths[point],
             });
         }
-        self.bindings.check(n)?;
+        self.influences.check(n)?;
         let basis = self.basis();
         // For every point: the spline using it as a handle, and whether any spline uses it at all.
         let mut handle_owner: Vec<Option<usize>> = vec![None; n];
@@ -331,7 +309,7 @@ impl BoundCurvenet {
     /// Checks that every tangent handle has exactly its knot's influences ("tangents follow").
     pub fn tangents_follow(&self) -> Result<(), InvariantError> {
         let basis = self.basis();
-        let inf = |p: u32| self.bindings.influences.get(p as usize);
+        let inf = |p: u32| self.influences.per_point.get(p as usize);
         for (s, sp) in self.curvenet.splines.iter().enumerate() {
             for end in [End::Start, End::End] {
                 let knot = sp[knot_slot(basis, end)];
@@ -409,12 +387,12 @@ impl BoundCurvenet {
     /// Bézier control points of spline `s` (assumed in range).
     pub(crate) fn bezier(&self, s: usize) -> [Vec3; 4] {
         let p = self.curvenet.splines[s].map(|i| self.curvenet.points[i as usize]);
-        to_bezier(self.basis(), p)
+        self.basis().to_bezier(p).0
     }
 
     /// Writes Bézier `b` into spline `s`'s four control points (encoded in the curvenet's basis).
     pub(crate) fn write_bezier(&mut self, s: usize, b: [Vec3; 4]) {
-        let p = from_bezier(self.basis(), b);
+        let p = self.basis().from_bezier(CubicBezier(b));
         let idx = self.curvenet.splines[s];
         for k in 0..4 {
             self.curvenet.points[idx[k] as usize] = p[k];
@@ -434,7 +412,7 @@ impl BoundCurvenet {
             return Err(AuthorError::TooManyPoints);
         }
         self.curvenet.points.push(position);
-        self.bindings.influences.push(influences);
+        self.influences.per_point.push(influences);
         self.widths.push(width);
         Ok(i)
     }
@@ -516,7 +494,7 @@ impl BoundCurvenet {
             used[k - 1]
         });
         let mut k = 0;
-        self.bindings.influences.retain(|_| {
+        self.influences.per_point.retain(|_| {
             k += 1;
             used.get(k - 1).copied().unwrap_or(false)
         });

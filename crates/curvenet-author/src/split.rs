@@ -1,8 +1,8 @@
 //! Splitting a spline in two (thesis algorithms 6 and 7).
 
-use crate::bindings::blend;
 use crate::draw::spline_indices;
 use crate::error::{AuthorError, End};
+use crate::influences::blend;
 use crate::net::{handle_slot, knot_slot, BoundCurvenet};
 use curvenet_geom::{CubicBezier, Surface};
 use glam::Vec3;
@@ -97,8 +97,8 @@ impl BoundCurvenet {
                 idx[handle_slot(basis, End::End)],
             );
             let inf = blend(&[
-                (net.bindings.of_point(k0), 1.0 - t),
-                (net.bindings.of_point(k3), t),
+                (net.influences.of_point(k0), 1.0 - t),
+                (net.influences.of_point(k3), t),
             ]);
             let w = net.widths[k0 as usize] * (1.0 - t) + net.widths[k3 as usize] * t;
             let m = net.push_point(l[3], inf.clone(), w)?;

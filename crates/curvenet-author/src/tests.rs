@@ -1,11 +1,41 @@
 //! Geometric postconditions and errors of every operation. Tolerances are stated relative to the
 //! mesh: its bounding-box diagonal or its edge length.
 
-use crate::testmesh::{cylinder, grid, heightfield, scaled};
 use crate::*;
-use curvenet_geom::{CubicBezier, Surface};
+use curvenet_geom::{CubicBezier, PolyMesh, Surface};
 use curvenet_model::Basis;
+use curvenet_testkit::{Axis, Grid, Tube};
 use glam::Vec3;
+
+// The meshes are centred on x = 0 and exactly symmetric about it, for the mirroring tests.
+
+/// The square `[-h, h]²` in the plane z = 0 as `n × n` quads (edge `2h / n`).
+fn grid(n: u32, h: f32) -> PolyMesh {
+    Grid::new(n).extent(-h, h).mesh()
+}
+
+/// `z = f(x, y)` over `[-h, h]²` as `n × n` quads; symmetric about x = 0 when `f` is even in x.
+fn heightfield(n: u32, h: f32, f: impl Fn(f32, f32) -> f32 + 'static) -> PolyMesh {
+    Grid::new(n).extent(-h, h).height(f).mesh()
+}
+
+/// An open tube of radius `r` around the y axis, `y ∈ [-h, h]`, `seg` quads around (even) and
+/// `rings` along. Outward-facing.
+fn cylinder(r: f32, h: f32, seg: u32, rings: u32) -> PolyMesh {
+    Tube::new(seg, rings)
+        .axis(Axis::Y)
+        .span(-h, h)
+        .radius(r)
+        .mirror_x()
+        .mesh()
+}
+
+fn scaled(mut m: PolyMesh, s: f32) -> PolyMesh {
+    for p in &mut m.points {
+        *p *= s;
+    }
+    m
+}
 
 fn surface(m: &curvenet_geom::PolyMesh) -> Surface {
     Surface::new(m).unwrap()
@@ -404,11 +434,11 @@ fn split_moves_the_new_knot_onto_the_surface_and_keeps_it_smooth() {
         "handles through the knot are collinear"
     );
     // Binding: halfway between the ends' joints, and the handles follow the knot.
-    let inf = n.bindings().of_point(split.knot).to_vec();
+    let inf = n.influences().of_point(split.knot).to_vec();
     assert_eq!(inf.len(), 2);
     assert!(inf.iter().all(|&(_, w)| (w - 0.5).abs() < 1e-6));
     assert_eq!(
-        n.bindings().of_point(n.handle_of(1, End::Start).unwrap()),
+        n.influences().of_point(n.handle_of(1, End::Start).unwrap()),
         &inf[..]
     );
 }
@@ -517,9 +547,9 @@ fn delete_removes_unshared_points_and_compacts() {
     // D's binding moved with it.
     let dk = n.knot_of(1, End::End).unwrap();
     assert!(n.points()[dk as usize].abs_diff_eq(d_pos, 0.0));
-    assert_eq!(n.bindings().of_point(dk), &[(5, 1.0)]);
+    assert_eq!(n.influences().of_point(dk), &[(5, 1.0)]);
     assert_eq!(
-        n.bindings().of_point(n.handle_of(1, End::End).unwrap()),
+        n.influences().of_point(n.handle_of(1, End::End).unwrap()),
         &[(5, 1.0)]
     );
     // Deleting the rest empties it; a bad index changes nothing.
@@ -622,7 +652,7 @@ fn merge_knots_averages_projects_and_carries_the_handles() {
     // The far ends did not move and D kept its binding through the renumbering.
     let d = merged.remap.points[kd as usize].unwrap();
     assert!(n.points()[d as usize].abs_diff_eq(before.points()[kd as usize], 0.0));
-    assert_eq!(n.bindings().of_point(d), before.bindings().of_point(kd));
+    assert_eq!(n.influences().of_point(d), before.influences().of_point(kd));
 }
 
 #[test]
@@ -651,7 +681,7 @@ fn separate_gives_each_spline_its_own_copy_of_a_knot() {
     for (i, &k) in knots.iter().enumerate() {
         assert_eq!(n.splines_at(k).unwrap().len(), 1, "copy {i}");
         assert!(n.points()[k as usize].abs_diff_eq(o, 1e-6));
-        assert_eq!(n.bindings().of_point(k), &[(0, 1.0)]);
+        assert_eq!(n.influences().of_point(k), &[(0, 1.0)]);
     }
     // Merging them again restores one knot shared by three splines.
     let m = n.merge_knots(&s, &knots).unwrap();
@@ -791,10 +821,10 @@ fn mirroring_splines_shares_knots_on_the_plane_and_maps_joints() {
     }
     assert_knots_on_surface(&s, &n);
     let names = |p: u32| -> Vec<(String, f32)> {
-        n.bindings()
+        n.influences()
             .of_point(p)
             .iter()
-            .map(|&(j, w)| (n.bindings().joints[j as usize].clone(), w))
+            .map(|&(j, w)| (n.influences().joints[j as usize].clone(), w))
             .collect()
     };
     assert_eq!(
@@ -836,13 +866,13 @@ fn reflecting_twice_is_the_identity_on_a_symmetric_mesh() {
     for (p, q) in n.points().iter().zip(once.points()) {
         assert!(plane.reflect(*p).distance(*q) <= 10.0 * on_surface_tol(&s));
     }
-    assert_ne!(once.bindings(), n.bindings());
+    assert_ne!(once.influences(), n.influences());
     let mut twice = once.clone();
     twice.reflect(&s, &plane).unwrap();
     for (p, q) in n.points().iter().zip(twice.points()) {
         assert!(p.distance(*q) <= 10.0 * on_surface_tol(&s), "{p} {q}");
     }
-    assert_eq!(twice.bindings(), n.bindings());
+    assert_eq!(twice.influences(), n.influences());
     assert_eq!(twice.splines(), n.splines());
 }
 
@@ -883,16 +913,16 @@ fn binding_normalises_weights_and_tangents_follow() {
     n.bind_knots(&[b], &[("Hips/L_Arm", 2.0), ("Hips", 6.0), ("A", 0.0)])
         .unwrap();
     valid(&n);
-    assert_eq!(n.bindings().of_point(b), &[(2, 0.25), (0, 0.75)]);
+    assert_eq!(n.influences().of_point(b), &[(2, 0.25), (0, 0.75)]);
     for (sp, end) in n.splines_at(b).unwrap() {
         assert_eq!(
-            n.bindings().of_point(n.handle_of(sp, end).unwrap()),
+            n.influences().of_point(n.handle_of(sp, end).unwrap()),
             &[(2, 0.25), (0, 0.75)]
         );
     }
     // A parent constraint: one joint, weight 1, whatever weight was given.
     n.bind_knots(&[0], &[("Hips/Spine", 0.3)]).unwrap();
-    assert_eq!(n.bindings().of_point(0), &[(1, 1.0)]);
+    assert_eq!(n.influences().of_point(0), &[(1, 1.0)]);
     let before = n.clone();
     assert_eq!(
         n.bind_knots(&[b], &[("Hips/Tail", 1.0)]),
@@ -922,17 +952,17 @@ fn binding_normalises_weights_and_tangents_follow() {
     assert_eq!(n, before);
     // Unbinding one joint renormalises the rest; unbinding all leaves the knot free.
     n.unbind_knots(&[b], Some(&["Hips"])).unwrap();
-    assert_eq!(n.bindings().of_point(b), &[(2, 1.0)]);
+    assert_eq!(n.influences().of_point(b), &[(2, 1.0)]);
     n.unbind_knots(&[b], None).unwrap();
-    assert!(n.bindings().of_point(b).is_empty());
+    assert!(n.influences().of_point(b).is_empty());
     valid(&n);
     assert!(matches!(
         n.unbind_knots(&[b], Some(&["Nope"])),
         Err(AuthorError::UnknownJoint(_))
     ));
-    let pv = n.bindings().to_primvars();
-    assert_eq!(pv.element_size, 1);
-    assert_eq!(pv.indices.len(), n.num_points());
+    let pv = n.influences().to_packed();
+    assert_eq!(pv.per_point(), 1);
+    assert_eq!(pv.arrays().0.len(), n.num_points());
 }
 
 // ---- invariants ----
@@ -942,11 +972,12 @@ fn validate_catches_every_broken_invariant_without_panicking() {
     let s = surface(&grid(10, 5.0));
     let good = chain(&s);
     let (c, b, w) = good.clone().into_parts();
-    let broken = |f: &dyn Fn(&mut curvenet_model::Curvenet, &mut Bindings, &mut Vec<f32>)| {
-        let (mut c, mut b, mut w) = (c.clone(), b.clone(), w.clone());
-        f(&mut c, &mut b, &mut w);
-        BoundCurvenet::from_parts(c, b, w).unwrap_err()
-    };
+    let broken =
+        |f: &dyn Fn(&mut curvenet_model::Curvenet, &mut PointInfluences, &mut Vec<f32>)| {
+            let (mut c, mut b, mut w) = (c.clone(), b.clone(), w.clone());
+            f(&mut c, &mut b, &mut w);
+            BoundCurvenet::from_parts(c, b, w).unwrap_err()
+        };
     let inv = |e: AuthorError| match e {
         AuthorError::Invalid(i) => i,
         e => panic!("{e}"),
@@ -976,13 +1007,13 @@ fn validate_catches_every_broken_invariant_without_panicking() {
     );
     let e = inv(broken(&|c, b, w| {
         c.points.push(Vec3::ZERO);
-        b.influences.push(Vec::new());
+        b.per_point.push(Vec::new());
         w.push(0.0);
     }));
     assert_eq!(e, InvariantError::UnusedPoint(10));
     // A handle bound unlike its knot is allowed (rigs authored elsewhere) but reported.
     let mut b2 = b.clone();
-    b2.influences[c.splines[2][2] as usize].clear();
+    b2.per_point[c.splines[2][2] as usize].clear();
     let odd = BoundCurvenet::from_parts(c.clone(), b2, w.clone()).unwrap();
     assert!(matches!(
         odd.tangents_follow(),
@@ -1001,12 +1032,12 @@ fn validate_catches_every_broken_invariant_without_panicking() {
     assert!(matches!(e, InvariantError::DuplicateJointName(_)), "{e}");
     let e = inv(broken(&|c, b, _| {
         let k = c.splines[0][0] as usize;
-        b.influences[k] = vec![(0, 0.5)];
+        b.per_point[k] = vec![(0, 0.5)];
     }));
     assert!(matches!(e, InvariantError::NotNormalised { .. }), "{e}");
     let e = inv(broken(&|c, b, _| {
         for i in [c.splines[0][0], c.splines[0][1]] {
-            b.influences[i as usize] = vec![(40, 1.0)];
+            b.per_point[i as usize] = vec![(40, 1.0)];
         }
     }));
     assert!(
@@ -1140,7 +1171,7 @@ fn the_example_arms_curvenet_loads_and_edits() {
     c.splines = curvenet_model::Curvenet::splines_from_indices(&indices, points.len()).unwrap();
     c.points = points;
     let joints = vec!["shoulder".to_string(), "shoulder/elbow".to_string()];
-    let b = Bindings::from_primvars(joints, &ji, &jw, 2, false, 18).unwrap();
+    let b = PointInfluences::from_primvars(joints, &ji, &jw, 2, false, 18).unwrap();
     let mut n = BoundCurvenet::from_parts(c, b, vec![0.04; 18]).unwrap();
     valid(&n);
     assert_eq!(n.splines_at(1).unwrap().len(), 4);

@@ -7,11 +7,12 @@
 use curvenet_author::{BoundCurvenet, Options};
 use curvenet_geom::glam::Vec3;
 use curvenet_model::Basis;
-use curvenet_subdiv::{authoring_surface, shapes, Scheme, SubdivMesh, OPENSUBDIV};
+use curvenet_subdiv::{authoring_surface, Scheme, SubdivMesh, OPENSUBDIV};
+use curvenet_testkit::cube;
 
 fn knots_after_drawing(scheme: Scheme) -> (Vec<Vec3>, Option<String>) {
     let m = SubdivMesh {
-        mesh: shapes::cube(1),
+        mesh: cube(1),
         scheme,
         ..SubdivMesh::default()
     };
@@ -48,7 +49,7 @@ fn catmull_clark_knots_sit_on_the_limit_surface_and_none_on_the_cage() {
     // below the face (z = 0.75 ... 0.85 for this cage).
     let limit = curvenet_subdiv::LimitSurface::new(
         &SubdivMesh {
-            mesh: shapes::cube(1),
+            mesh: cube(1),
             ..SubdivMesh::default()
         },
         &Default::default(),

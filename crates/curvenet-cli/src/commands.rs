@@ -17,6 +17,7 @@ Examples:
   curvenet create shot.usda /Arm/Net --mesh /Arm/Mesh --layer rig_arms.usda
   curvenet draw shot.usda /Arm/Net --from 0.6,0.25,0 --to 1.5,0.25,0 --layer rig_arms.usda
   curvenet bind shot.usda /Arm/Net --knots 0,1 --joint shoulder/elbow --layer rig_arms.usda
+  curvenet edit examples/arm/shot.usda --layer examples/arm/rig.usda   (the browser editor)
   curvenet refine examples/arm/shot_skin.usda --level 2 --mesh /Arm/Mesh -o arm_l2.usdc   (opensubdiv build)
 
 Exit codes: 0 success, 1 bad input or a failed operation, 2 bad command line.";
@@ -125,6 +126,9 @@ git config diff.curvenet.command 'curvenet diff'\n  echo 'rig*.usda diff=curvene
         #[arg(long)]
         json: bool,
     },
+    /// Serve the interactive editor for a stage in the browser (local, token-protected).
+    #[command(name = "edit", after_help = serve::HELP)]
+    Serve(serve::EditArgs),
     #[command(flatten)]
     Edit(edit::EditCommand),
 }
@@ -159,7 +163,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             json,
         } => crate::commands::value::run(&stage, &attribute, &times, json),
         Command::Check { stage, json } => {
-            let report = curvenet_pipeline::check::check(&stage)?;
+            let report = curvenet_check::check(&stage)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);
             } else {
@@ -182,7 +186,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                 [_path, old, _, _, new, _, _] => (old.clone(), new.clone()),
                 _ => bail!("diff takes OLD NEW, or git's seven external-diff arguments"),
             };
-            let changes = curvenet_pipeline::diff::diff(&old, &new)?;
+            let changes = curvenet_diff::diff(&old, &new)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&changes)?);
             } else {
@@ -206,6 +210,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             meshes,
             json,
         } => refine::run(&stage, level, &output, &meshes, json),
+        Command::Serve(args) => serve::run(args),
         Command::Edit(cmd) => edit::run(cmd),
     }
 }
@@ -278,6 +283,7 @@ fn run_bake(
 }
 
 mod edit;
-mod info;
+pub mod info;
 mod refine;
+mod serve;
 mod value;

@@ -51,7 +51,7 @@ fn main() {
         let mut out = vec![glam::Vec3::ZERO; mesh.mesh.points.len()];
         kernel += best(&mut || {
             for _ in &frames {
-                curvenet_deform::lbs::skin_points(
+                curvenet_skin::lbs::skin_points(
                     &mesh.mesh.points,
                     &b.geom_bind,
                     &skin,

@@ -3,8 +3,9 @@
 //! them (USD value clips), so each chunk can bake in its own process.
 
 use crate::evaluator::{Deformed, Evaluator};
+use crate::EvalError;
 use curvenet_usd::bake::{write_bake_as, write_clip_manifest, BakeLayer, BakeOutput, BakedMesh};
-use curvenet_usd::UsdError;
+use curvenet_usd::{tokens, UsdError};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -84,7 +85,7 @@ pub fn bake(
     out: &Path,
     frames: Option<Vec<f64>>,
     progress: impl FnMut(usize, usize),
-) -> Result<BakeReport, UsdError> {
+) -> Result<BakeReport, EvalError> {
     bake_with(stage, out, frames, None, progress)
 }
 
@@ -95,7 +96,7 @@ pub fn bake_with(
     frames: Option<Vec<f64>>,
     chunking: Option<Chunking>,
     mut progress: impl FnMut(usize, usize),
-) -> Result<BakeReport, UsdError> {
+) -> Result<BakeReport, EvalError> {
     // Fail before the work, not after it: a long bake must not end on a missing directory.
     curvenet_usd::write::check_output(out)?;
     let clock = Instant::now();
@@ -119,7 +120,7 @@ pub fn bake_with(
         });
     };
     if chunking.size == 0 {
-        return Err(UsdError::file(out, "--chunk must be at least 1 frame"));
+        return Err(UsdError::file(out, "--chunk must be at least 1 frame").into());
     }
     let chunks: Vec<&[f64]> = all.chunks(chunking.size).collect();
     let clips: Vec<PathBuf> = (0..chunks.len()).map(|k| clip_path(out, k)).collect();
@@ -135,7 +136,8 @@ pub fn bake_with(
                     chunks.len(),
                     chunking.size
                 ),
-            ))
+            )
+            .into())
         }
         ChunkPart::Stitch => Vec::new(),
     };
@@ -166,22 +168,20 @@ pub fn bake_with(
                 "cannot stitch: chunk {} has not been baked",
                 missing.display()
             ),
-        ));
+        )
+        .into());
     }
     let clock = Instant::now();
     let meta = job.layer(stage, &all, Vec::new());
     let manifest = manifest_path(out);
     write_clip_manifest(&manifest, &meta)?;
-    let names = |p: &Path| {
-        p.file_name()
-            .map(|n| format!("./{}", n.to_string_lossy()))
-            .unwrap_or_default()
-    };
+    // The clips and the manifest sit beside `out`, which names them as it names any layer.
+    let names = |p: &Path| curvenet_usd::layer::sublayer_path(p, out);
     let entries: Vec<(f64, String)> = chunks
         .iter()
         .zip(&clips)
-        .map(|(c, p)| (c[0], names(p)))
-        .collect();
+        .map(|(c, p)| Ok((c[0], names(p)?)))
+        .collect::<Result<_, UsdError>>()?;
     let report = job.report(
         out,
         &meta,
@@ -193,7 +193,7 @@ pub fn bake_with(
         meta,
         BakeOutput::Stitch {
             clips: &entries,
-            manifest: &names(&manifest),
+            manifest: &names(&manifest)?,
         },
     )?;
     Ok(BakeReport {
@@ -213,7 +213,7 @@ struct Job {
 }
 
 impl Job {
-    fn open(stage: &Path, frames: Option<Vec<f64>>) -> Result<Job, UsdError> {
+    fn open(stage: &Path, frames: Option<Vec<f64>>) -> Result<Job, EvalError> {
         let eval = Evaluator::open(stage)?;
         if eval.scene().meshes.is_empty() {
             // With nothing to bake, what composition dropped is the likely reason: say it.
@@ -222,7 +222,7 @@ impl Job {
                 Some(w) => format!("the stage has no mesh to bake ({w})"),
                 None => "the stage has no mesh to bake".to_string(),
             };
-            return Err(UsdError::file(stage, message));
+            return Err(UsdError::file(stage, message).into());
         }
         eval.check_rate()?;
         let frames = match frames {
@@ -233,7 +233,8 @@ impl Job {
             return Err(UsdError::file(
                 stage,
                 "no frames to bake: the stage has no time range and no animation; pass --frames",
-            ));
+            )
+            .into());
         }
         let deformed = eval.deformed();
         Ok(Job {
@@ -254,8 +255,8 @@ impl Job {
             frames: frames.to_vec(),
             time_codes_per_second: reader.time_range().time_codes_per_second,
             frames_per_second: reader.time_range().frames_per_second,
-            up_axis: reader.root_metadata_token("upAxis"),
-            meters_per_unit: reader.root_metadata_double("metersPerUnit"),
+            up_axis: reader.root_metadata_token(tokens::UP_AXIS),
+            meters_per_unit: reader.root_metadata_double(tokens::METERS_PER_UNIT),
             default_prim: reader.default_prim(),
             meshes,
         }
@@ -294,7 +295,7 @@ impl Job {
         frames: &[f64],
         progress: &mut dyn FnMut(usize, usize),
         seconds: &mut BakeTimings,
-    ) -> Result<BakeLayer, UsdError> {
+    ) -> Result<BakeLayer, EvalError> {
         let clock = Instant::now();
         let mut baked = self.slots(frames.len());
         for (i, &t) in frames.iter().enumerate() {

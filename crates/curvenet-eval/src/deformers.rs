@@ -1,26 +1,26 @@
 //! Binding each curvenet's deformer once, when the stage opens, and running it on a mesh each
-//! frame. The deformers themselves know nothing of USD; this is where their errors get the file,
-//! prim and property a user can act on.
+//! frame. The deformers themselves know nothing of USD; this is where their errors get the file
+//! and prim, and the parameter they blame, for [`EvalError`] to name as a property.
 
-use curvenet_deform::wire::{WireBinding, WireError};
+use crate::EvalError;
 use curvenet_model::{Curvenet, MeshPrim};
 use curvenet_profile::deformer::{DeformerOptions, ProfileDeformer, ProfileError};
 use curvenet_profile::solve::SolveOptions;
-use curvenet_usd::UsdError;
+use curvenet_wire::{WireDeformer, WireError};
 use glam::{DMat4, Vec3};
 use std::path::Path;
 
 /// A curvenet's deformer, bound to the mesh its `curvenet:surface` names.
 #[derive(Debug)]
 pub(crate) enum Bound {
-    Wire(WireBinding),
+    Wire(WireDeformer),
     /// Bound in the mesh's space (the curvenet's drawn points carried there at bind time).
     Profile(Box<ProfileDeformer>),
 }
 
 impl Bound {
-    pub(crate) fn wire(file: &Path, prim: &str, net: &Curvenet) -> Result<Bound, UsdError> {
-        WireBinding::new(net)
+    pub(crate) fn wire(file: &Path, prim: &str, net: &Curvenet) -> Result<Bound, EvalError> {
+        WireDeformer::new(net)
             .map(Bound::Wire)
             .map_err(|e| wire_error(file, prim, &e))
     }
@@ -34,7 +34,7 @@ impl Bound {
         mesh: &MeshPrim,
         net: &Curvenet,
         to_mesh: DMat4,
-    ) -> Result<Bound, UsdError> {
+    ) -> Result<Bound, EvalError> {
         let mut in_mesh = net.clone();
         for p in &mut in_mesh.points {
             *p = to_mesh.transform_point3(p.as_dvec3()).as_vec3();
@@ -47,7 +47,7 @@ impl Bound {
                 threads,
                 ..SolveOptions::default()
             },
-            ..DeformerOptions::for_rig(mesh, net)
+            ..crate::profile_options(mesh, net)
         };
         ProfileDeformer::bind(&mesh.mesh, &in_mesh, &options)
             .map(|d| Bound::Profile(Box::new(d)))
@@ -89,32 +89,23 @@ impl Bound {
 }
 
 /// A profile bind error naming the curvenet, the mesh, the stage that failed and, where the
-/// cause is one authored property, that property.
-fn profile_error(file: &Path, prim: &str, mesh: &str, e: &ProfileError) -> UsdError {
-    let message = format!("the profile deformer cannot bind to {mesh}: {e}");
-    match e.property() {
-        Some(p) => UsdError::property(file, prim, p, message),
-        None => UsdError::prim(file, prim, message),
+/// cause is one parameter, that parameter.
+fn profile_error(file: &Path, prim: &str, mesh: &str, e: &ProfileError) -> EvalError {
+    EvalError::Deformer {
+        file: file.to_path_buf(),
+        prim: prim.to_string(),
+        param: e.param(),
+        message: format!("the profile deformer cannot bind to {mesh}: {e}"),
     }
 }
 
-/// A wire binding error in `prim.property: message` form, the property being the attribute the
-/// message starts with.
-fn wire_error(file: &Path, prim: &str, e: &WireError) -> UsdError {
-    let text = e.to_string();
-    match e.property() {
-        Some(prop) => {
-            let rest = text
-                .strip_prefix(prop)
-                .map(str::trim_start)
-                .unwrap_or(&text);
-            // "[3] = 0: …" keeps its element; "= 0: …" reads better as "is 0: …".
-            let rest = rest
-                .strip_prefix("= ")
-                .map(|r| format!("is {r}"))
-                .unwrap_or_else(|| rest.to_string());
-            UsdError::property(file, prim, prop, rest)
-        }
-        None => UsdError::prim(file, prim, text),
+/// A wire bind error. The reader has already validated the settings and the spline indices; the
+/// wire checks them again for library users, and this names what it found.
+fn wire_error(file: &Path, prim: &str, e: &WireError) -> EvalError {
+    EvalError::Deformer {
+        file: file.to_path_buf(),
+        prim: prim.to_string(),
+        param: e.param(),
+        message: e.message(),
     }
 }

@@ -1,8 +1,9 @@
 use crate::deformers::Bound;
 use crate::pose::{apply_adjustment, knot_rotation, SkelPose};
-use curvenet_deform::lbs;
+use crate::EvalError;
 use curvenet_model::{AnimMap, DeformerMethod, Scene, SkelBinding};
-use curvenet_usd::{StageReader, UsdError};
+use curvenet_skin::lbs;
+use curvenet_usd::{tokens, StageReader, UsdError};
 use glam::{DMat4, Vec3};
 use std::path::Path;
 
@@ -47,8 +48,17 @@ pub struct Evaluator {
 impl Evaluator {
     /// Opens `path` and binds its scene: skeleton mappings and every curvenet's deformer are
     /// built here, once. Errors name the file, prim and property.
-    pub fn open(path: &Path) -> Result<Evaluator, UsdError> {
-        let mut reader = StageReader::open(path)?;
+    pub fn open(path: &Path) -> Result<Evaluator, EvalError> {
+        Evaluator::open_with_overrides(path, &[])
+    }
+
+    /// [`Evaluator::open`] with some layers read from the given usda text instead of their files
+    /// ([`StageReader::open_with_overrides`]): evaluates pending, unsaved edits.
+    pub fn open_with_overrides(
+        path: &Path,
+        overrides: &[(std::path::PathBuf, String)],
+    ) -> Result<Evaluator, EvalError> {
+        let mut reader = StageReader::open_with_overrides(path, overrides)?;
         let scene = reader.read_scene()?;
         let mut anims = Vec::with_capacity(scene.skeletons.len());
         for s in &scene.skeletons {
@@ -57,7 +67,12 @@ impl Evaluator {
                 Some(a) => {
                     let anim = &scene.animations[a];
                     let map = AnimMap::new(&s.skeleton, &anim.joints).map_err(|e| {
-                        UsdError::property(path, &anim.path, "joints", format!("{e} ({})", s.path))
+                        UsdError::property(
+                            path,
+                            &anim.path,
+                            tokens::JOINTS,
+                            format!("{e} ({})", s.path),
+                        )
                     })?;
                     Some((anim.path.clone(), map))
                 }
@@ -173,7 +188,7 @@ impl Evaluator {
                     let prop = match &e {
                         curvenet_model::SkelError::NonFinite { attr, .. }
                         | curvenet_model::SkelError::WrongLength { attr, .. } => attr,
-                        _ => "joints",
+                        _ => tokens::JOINTS,
                     };
                     UsdError::property(
                         self.reader.file(),
@@ -187,7 +202,7 @@ impl Evaluator {
                 return Err(UsdError::property(
                     self.reader.file(),
                     &skel.path,
-                    "restTransforms",
+                    tokens::REST_TRANSFORMS,
                     "has no value and no animation is bound, so the skeleton has no pose",
                 ))
             }
@@ -298,7 +313,7 @@ impl Evaluator {
     }
 
     /// Deformed points of every prim [`deformed`](Self::deformed) lists, at stage time `time`.
-    pub fn evaluate(&mut self, time: f64) -> Result<Frame, UsdError> {
+    pub fn evaluate(&mut self, time: f64) -> Result<Frame, EvalError> {
         let deformed = self.deformed();
         let mut poses: Vec<Option<SkelPose>> =
             (0..self.scene.skeletons.len()).map(|_| None).collect();
@@ -333,7 +348,7 @@ impl Evaluator {
         poses: &mut [Option<SkelPose>],
         nets: &[Option<PosedNet>],
         time: f64,
-    ) -> Result<(Vec<Vec3>, Option<Vec<Vec3>>), UsdError> {
+    ) -> Result<(Vec<Vec3>, Option<Vec<Vec3>>), EvalError> {
         let path = self.scene.meshes[m].path.clone();
         let to_world = self.reader.local_to_world(&path, time)?;
         // Pose first (it reads the stage), then borrow the bound mesh without copying it.
@@ -386,12 +401,11 @@ impl Evaluator {
                     &into(&net.deformed),
                     &mut points,
                 )
-                .map_err(|e| {
-                    UsdError::prim(
-                        self.reader.file(),
-                        &prim.path,
-                        format!("{e} at time {time}"),
-                    )
+                .map_err(|e| EvalError::Deformer {
+                    file: self.reader.file().to_path_buf(),
+                    prim: prim.path.clone(),
+                    param: None,
+                    message: format!("{e} at time {time}"),
                 })?;
         }
         if !deformers.is_empty() && normals.is_some() {
@@ -409,7 +423,8 @@ impl Evaluator {
                 self.reader.file(),
                 &path,
                 format!("deformed point {i} is not finite at time {time}"),
-            ));
+            )
+            .into());
         }
         Ok((points, normals))
     }
@@ -433,7 +448,7 @@ pub fn default_frames(reader: &StageReader, scene: &Scene) -> Result<Vec<f64>, U
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for a in &scene.animations {
-        for attr in ["translations", "rotations", "scales"] {
+        for attr in [tokens::TRANSLATIONS, tokens::ROTATIONS, tokens::SCALES] {
             for t in reader.sample_times(&a.path, attr)? {
                 lo = lo.min(t);
                 hi = hi.max(t);
@@ -450,7 +465,7 @@ fn bind_deformers(
     scene: &Scene,
     path: &Path,
     warnings: &mut Vec<String>,
-) -> Result<Vec<Option<Bound>>, UsdError> {
+) -> Result<Vec<Option<Bound>>, EvalError> {
     let mut out = Vec::with_capacity(scene.curvenets.len());
     for c in &scene.curvenets {
         let Some(surface) = &c.surface else {
@@ -458,17 +473,19 @@ fn bind_deformers(
                 return Err(UsdError::property(
                     path,
                     &c.path,
-                    "curvenet:surface",
+                    tokens::SURFACE,
                     "names no mesh to deform",
-                ));
+                )
+                .into());
             }
             // A profile curvenet without a surface may be a guide still being drawn; it deforms
             // nothing, and a bake says so rather than dropping it silently.
             if !c.curvenet.splines.is_empty() {
                 warnings.push(format!(
-                    "{}: {}.curvenet:surface: names no mesh; the curvenet deforms nothing",
+                    "{}: {}.{}: names no mesh; the curvenet deforms nothing",
                     path.display(),
-                    c.path
+                    c.path,
+                    tokens::SURFACE
                 ));
             }
             out.push(None);
@@ -481,9 +498,10 @@ fn bind_deformers(
                     return Err(UsdError::property(
                         path,
                         &c.path,
-                        "curvenet:surface",
+                        tokens::SURFACE,
                         format!("names {surface}, which is not a mesh the stage defines"),
-                    ));
+                    )
+                    .into());
                 };
                 let t = scene.time.start;
                 let to_mesh = reader.local_to_world(surface, t)?.inverse()

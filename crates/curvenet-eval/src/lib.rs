@@ -6,12 +6,21 @@
 //! code. Skinning follows UsdSkel (linear blend); the curvenet deformers plug in after it. The
 //! CLI's `bake`, the pipeline tools and an interactive editor all call this one API.
 //!
-//! [`bake`] drives an evaluator over a frame range and writes the baked layer.
+//! [`bake`] drives an evaluator over a frame range and writes the baked layer; [`refine`] drives
+//! OpenSubdiv's uniform refinement of a stage's meshes and writes the refined layer.
+//!
+//! Errors are [`EvalError`]s: a USD input problem ([`UsdError`]), or a deformer that refused a
+//! curvenet, both naming the file, prim and property.
 
 pub mod bake;
 mod deformers;
+mod error;
 mod evaluator;
 mod pose;
+pub mod refine;
+mod rig_options;
 
 pub use curvenet_usd::UsdError;
+pub use error::EvalError;
 pub use evaluator::{default_frames, Deformed, Evaluator, Frame};
+pub use rig_options::profile_options;

@@ -2,6 +2,7 @@
 //! flat index list. Faces may mix triangles, quads and n-gons.
 
 use crate::bounds::Aabb;
+use crate::normals;
 use glam::Vec3;
 
 /// What can be wrong with a mesh's arrays. Messages name the element so the caller, who knows the
@@ -92,31 +93,26 @@ impl PolyMesh {
         Aabb::from_points(&self.points)
     }
 
-    /// Area-weighted vertex normals of the mesh posed at `points` (same count as the mesh's),
-    /// for USD's default right-handed winding; unit length, zero where no face has area.
+    /// Unit vertex normals of the mesh posed at `points` (same count as the mesh's), for USD's
+    /// default right-handed winding, by the crate's one normal rule (area-weighted, with
+    /// fallbacks for polygons and vertices without area; see `normals.rs`).
     pub fn vertex_normals(&self, points: &[Vec3]) -> Vec<Vec3> {
-        let mut normals = vec![Vec3::ZERO; points.len()];
-        for face in self.faces() {
-            // Newell's method: twice the vector area, exact for planar polygons and stable for
-            // slightly warped ones.
-            let mut n = Vec3::ZERO;
-            for k in 0..face.len() {
-                let (Some(a), Some(b)) = (
-                    points.get(face[k] as usize),
-                    points.get(face[(k + 1) % face.len()] as usize),
-                ) else {
-                    continue;
-                };
-                n += a.cross(*b);
-            }
-            for &v in face {
-                if let Some(slot) = normals.get_mut(v as usize) {
-                    *slot += n;
-                }
-            }
+        let mut face_starts = Vec::with_capacity(self.face_counts.len() + 1);
+        face_starts.push(0usize);
+        for &c in &self.face_counts {
+            face_starts.push(face_starts[face_starts.len() - 1] + c as usize);
         }
-        normals.iter_mut().for_each(|n| *n = n.normalize_or_zero());
-        normals
+        let face = |f: usize| &self.face_indices[face_starts[f]..face_starts[f + 1]];
+        let adjacency = normals::VertexFaces::new(points.len(), &face_starts, &self.face_indices);
+        let (vector_areas, with_area): (Vec<Vec3>, Vec<bool>) = (0..self.face_counts.len())
+            .map(|f| {
+                let (area, perimeter) = normals::vector_area(points, face(f));
+                (area, normals::has_area(area.length(), perimeter))
+            })
+            .unzip();
+        let face_normals =
+            normals::face_normals(points, face, &vector_areas, &with_area, &adjacency);
+        normals::vertex_normals(&adjacency, &vector_areas, &with_area, &face_normals)
     }
 
     /// Mean length of the faces' edges (each shared edge counted once per face using it). This is
@@ -179,6 +175,29 @@ mod tests {
             .map(|p| Vec3::new(p.x, -p.y, p.z))
             .collect();
         assert!(quad.vertex_normals(&flipped)[0].abs_diff_eq(-Vec3::Z, 1e-6));
+    }
+
+    /// One rule for normals: a mesh's vertex normals are the same whether asked of the mesh or of
+    /// its [`crate::Surface`], including where a polygon has no area (a collapsed triangle
+    /// beside a tilted quad takes the quad's direction, not zero).
+    #[test]
+    fn vertex_normals_follow_the_surface_rule_where_faces_have_no_area() {
+        let points = vec![
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(1.0, 0.0, 0.0),
+            Vec3::new(1.0, 1.0, 1.0),
+            Vec3::new(0.0, 1.0, 1.0),
+            // Collinear with points 0 and 1: the triangle 0-1-4 has no area.
+            Vec3::new(2.0, 0.0, 0.0),
+        ];
+        let mesh = PolyMesh::new(points, &[4, 3], &[0, 1, 2, 3, 0, 1, 4]).unwrap();
+        let from_mesh = mesh.vertex_normals(&mesh.points);
+        let surface = crate::Surface::new(&mesh).unwrap();
+        assert_eq!(from_mesh, surface.vertex_normals());
+        let tilted = Vec3::new(0.0, -1.0, 1.0).normalize();
+        // Point 4 touches only the collapsed triangle, which takes its neighbours' direction.
+        assert!(from_mesh[4].abs_diff_eq(tilted, 1e-6), "{}", from_mesh[4]);
+        assert!(from_mesh[2].abs_diff_eq(tilted, 1e-6));
     }
 
     #[test]

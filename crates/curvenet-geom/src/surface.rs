@@ -25,6 +25,7 @@
 use crate::bounds::Aabb;
 use crate::exact::ExactSurface;
 use crate::mesh::{MeshError, PolyMesh};
+use crate::normals;
 use glam::Vec3;
 use parry3d::math::Vector as PVec;
 use parry3d::query::PointQueryWithLocation;
@@ -134,13 +135,6 @@ fn check_mesh(mesh: &PolyMesh) -> Result<(), MeshError> {
     crate::mesh::check_finite(&mesh.points)
 }
 
-/// Whether a triangle's doubled vector area `cross` is too small, relative to its longest edge, to
-/// give a direction.
-fn is_degenerate(cross: Vec3, longest_edge: f32) -> bool {
-    let len = cross.length();
-    !len.is_finite() || len <= 1e-6 * longest_edge * longest_edge || len == 0.0
-}
-
 impl Surface {
     /// Prepares `mesh` for queries. Fails on malformed topology or non-finite points, and on a mesh
     /// none of whose faces has an area.
@@ -166,22 +160,15 @@ impl Surface {
         let mut face_perimeters = Vec::with_capacity(nf);
         for f in 0..nf {
             let vs = face(f);
-            let mut area = Vec3::ZERO;
-            let mut perimeter = 0.0f32;
-            for k in 0..vs.len() {
-                let a = points[vs[k] as usize];
-                let b = points[vs[(k + 1) % vs.len()] as usize];
-                area += a.cross(b);
-                perimeter += a.distance(b);
-            }
-            vector_areas.push(area * 0.5);
+            let (area, perimeter) = normals::vector_area(&points, vs);
+            vector_areas.push(area);
             face_perimeters.push(perimeter);
             let a = points[vs[0] as usize];
             for k in 1..vs.len() - 1 {
                 let (b, c) = (points[vs[k] as usize], points[vs[k + 1] as usize]);
                 let cross = (b - a).cross(c - a);
                 let edge = a.distance(b).max(b.distance(c)).max(c.distance(a));
-                let ok = !is_degenerate(cross, edge);
+                let ok = !normals::is_degenerate(cross, edge);
                 triangles.push([vs[0], vs[k], vs[k + 1]]);
                 triangle_faces.push(f as u32);
                 triangle_normals.push(if ok { cross.normalize() } else { Vec3::ZERO });
@@ -192,101 +179,24 @@ impl Surface {
             return Err(SurfaceError::TooLarge(triangles.len()));
         }
 
-        // Vertex → polygon adjacency.
-        let nv = points.len();
-        let mut vertex_starts = vec![0usize; nv + 1];
-        for &v in &face_indices {
-            vertex_starts[v as usize + 1] += 1;
-        }
-        for v in 0..nv {
-            vertex_starts[v + 1] += vertex_starts[v];
-        }
-        let mut fill = vertex_starts.clone();
-        let mut vertex_faces = vec![0u32; face_indices.len()];
-        for f in 0..nf {
-            for &v in face(f) {
-                vertex_faces[fill[v as usize]] = f as u32;
-                fill[v as usize] += 1;
-            }
-        }
-        for v in 0..nv {
-            let s = &mut vertex_faces[vertex_starts[v]..vertex_starts[v + 1]];
-            s.sort_unstable();
-        }
-
-        // Polygon normals: Newell's vector area; without area, the neighbours' normals, then the
-        // polygon's largest proper triangle, then +Z (an isolated polygon with no area at all).
+        let adjacency = normals::VertexFaces::new(points.len(), &face_starts, &face_indices);
         let face_areas: Vec<f32> = vector_areas.iter().map(|a| a.length()).collect();
         let face_has_normal: Vec<bool> = (0..nf)
-            .map(|f| {
-                let p = face_perimeters[f];
-                let a = face_areas[f];
-                a.is_finite() && a > 1e-7 * p * p && a > 0.0
-            })
+            .map(|f| normals::has_area(face_areas[f], face_perimeters[f]))
             .collect();
-        let mut face_normals: Vec<Vec3> = (0..nf)
-            .map(|f| {
-                if face_has_normal[f] {
-                    vector_areas[f] / face_areas[f]
-                } else {
-                    Vec3::ZERO
-                }
-            })
-            .collect();
-        let mut first_triangle = 0usize;
-        for f in 0..nf {
-            let ntri = face(f).len() - 2;
-            if !face_has_normal[f] {
-                let mut sum = Vec3::ZERO;
-                for &v in face(f) {
-                    let (s, e) = (vertex_starts[v as usize], vertex_starts[v as usize + 1]);
-                    for &g in &vertex_faces[s..e] {
-                        if face_has_normal[g as usize] {
-                            sum += vector_areas[g as usize];
-                        }
-                    }
-                }
-                let mut n = sum.normalize_or_zero();
-                if n == Vec3::ZERO {
-                    n = (first_triangle..first_triangle + ntri)
-                        .filter(|&t| triangle_ok[t])
-                        .map(|t| triangle_normals[t])
-                        .next()
-                        .unwrap_or(Vec3::Z);
-                }
-                face_normals[f] = n;
-            }
-            first_triangle += ntri;
-        }
+        let face_normals =
+            normals::face_normals(&points, face, &vector_areas, &face_has_normal, &adjacency);
         for (t, n) in triangle_normals.iter_mut().enumerate() {
             if !triangle_ok[t] {
                 *n = face_normals[triangle_faces[t] as usize];
             }
         }
-
-        // Area-weighted vertex normals; a vertex whose polygons cancel (or have no area) takes the
-        // mean of their normals, then +Z.
-        let vertex_normals: Vec<Vec3> = (0..nv)
-            .map(|v| {
-                let fs = &vertex_faces[vertex_starts[v]..vertex_starts[v + 1]];
-                let weighted: Vec3 = fs
-                    .iter()
-                    .filter(|&&f| face_has_normal[f as usize])
-                    .map(|&f| vector_areas[f as usize])
-                    .sum();
-                let n = weighted.normalize_or_zero();
-                if n != Vec3::ZERO {
-                    return n;
-                }
-                let mean: Vec3 = fs.iter().map(|&f| face_normals[f as usize]).sum();
-                let n = mean.normalize_or_zero();
-                if n == Vec3::ZERO {
-                    Vec3::Z
-                } else {
-                    n
-                }
-            })
-            .collect();
+        let vertex_normals =
+            normals::vertex_normals(&adjacency, &vector_areas, &face_has_normal, &face_normals);
+        let normals::VertexFaces {
+            starts: vertex_starts,
+            faces: vertex_faces,
+        } = adjacency;
 
         // BVH over the triangles with an area.
         let bvh_triangles: Vec<u32> = (0..triangles.len() as u32)
@@ -517,312 +427,4 @@ fn barycentric(p: Vec3, t: [Vec3; 3]) -> [f32; 3] {
     let v = (d11 * d20 - d01 * d21) / den;
     let w = (d00 * d21 - d01 * d20) / den;
     [1.0 - v - w, v, w]
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// An `n × n` grid of unit quads in the plane z = 0, from the origin.
-    fn grid(n: u32) -> PolyMesh {
-        let mut points = Vec::new();
-        for j in 0..=n {
-            for i in 0..=n {
-                points.push(Vec3::new(i as f32, j as f32, 0.0));
-            }
-        }
-        let mut counts = Vec::new();
-        let mut indices = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                let a = j * (n + 1) + i;
-                counts.push(4);
-                indices.extend([a, a + 1, a + n + 2, a + n + 1]);
-            }
-        }
-        PolyMesh {
-            points,
-            face_counts: counts,
-            face_indices: indices,
-        }
-    }
-
-    /// A UV sphere of radius `r` (quads, with triangle fans at the poles).
-    fn sphere(r: f32, seg: u32, rings: u32) -> PolyMesh {
-        let mut points = vec![Vec3::new(0.0, 0.0, -r)];
-        for j in 1..rings {
-            let phi =
-                std::f32::consts::PI * (j as f32 / rings as f32) - std::f32::consts::FRAC_PI_2;
-            for i in 0..seg {
-                let th = std::f32::consts::TAU * i as f32 / seg as f32;
-                points.push(r * Vec3::new(phi.cos() * th.cos(), phi.cos() * th.sin(), phi.sin()));
-            }
-        }
-        points.push(Vec3::new(0.0, 0.0, r));
-        let top = points.len() as u32 - 1;
-        let ring = |j: u32, i: u32| 1 + (j - 1) * seg + i % seg;
-        let (mut counts, mut indices) = (Vec::new(), Vec::new());
-        for i in 0..seg {
-            counts.push(3);
-            indices.extend([0, ring(1, i + 1), ring(1, i)]);
-        }
-        for j in 1..rings - 1 {
-            for i in 0..seg {
-                counts.push(4);
-                indices.extend([
-                    ring(j, i),
-                    ring(j, i + 1),
-                    ring(j + 1, i + 1),
-                    ring(j + 1, i),
-                ]);
-            }
-        }
-        for i in 0..seg {
-            counts.push(3);
-            indices.extend([ring(rings - 1, i), ring(rings - 1, i + 1), top]);
-        }
-        PolyMesh {
-            points,
-            face_counts: counts,
-            face_indices: indices,
-        }
-    }
-
-    fn assert_unit(n: Vec3) {
-        assert!((n.length() - 1.0).abs() < 1e-5, "{n:?} is not unit");
-    }
-
-    fn reproduces(s: &Surface, sp: &SurfacePoint) -> Vec3 {
-        let t = s.triangles()[sp.triangle];
-        (0..3)
-            .map(|k| s.points()[t[k] as usize] * sp.barycentric[k])
-            .sum()
-    }
-
-    #[test]
-    fn closest_point_on_a_plane() {
-        let s = Surface::new(&grid(4)).unwrap();
-        assert!((s.mean_edge_length() - 1.0).abs() < 1e-6);
-        assert_eq!(s.triangles().len(), 32);
-        for &(x, y, h) in &[
-            (0.3, 0.6, 0.5),
-            (2.5, 1.25, -2.0),
-            (3.99, 3.99, 1e-3),
-            (2.0, 2.0, 1.0),
-        ] {
-            let sp = s.closest(Vec3::new(x, y, h)).unwrap();
-            assert!(
-                sp.position.abs_diff_eq(Vec3::new(x, y, 0.0), 1e-5),
-                "{sp:?}"
-            );
-            assert!((sp.distance - f32::abs(h)).abs() < 1e-5);
-            assert!(sp.normal.abs_diff_eq(Vec3::Z, 1e-6));
-            assert!(sp.smooth_normal.abs_diff_eq(Vec3::Z, 1e-6));
-            // The polygon is the unit square containing (x, y).
-            let f = sp.face;
-            let corner = s.points()[s.face(f).unwrap()[0] as usize];
-            assert!(
-                x >= corner.x - 1e-5 && x <= corner.x + 1.0 + 1e-5,
-                "{f} {corner}"
-            );
-            assert!(y >= corner.y - 1e-5 && y <= corner.y + 1.0 + 1e-5);
-            assert_eq!(s.triangle_faces()[sp.triangle] as usize, f);
-            assert!(reproduces(&s, &sp).abs_diff_eq(sp.position, 1e-5));
-            assert!((sp.barycentric.iter().sum::<f32>() - 1.0).abs() < 1e-5);
-        }
-        // Beyond the border the closest point is on the boundary.
-        let sp = s.closest(Vec3::new(-1.0, 2.0, 0.0)).unwrap();
-        assert!(sp.position.abs_diff_eq(Vec3::new(0.0, 2.0, 0.0), 1e-5));
-        assert!((sp.distance - 1.0).abs() < 1e-5);
-    }
-
-    #[test]
-    fn closest_point_on_a_sphere() {
-        let r = 2.0;
-        let s = Surface::new(&sphere(r, 48, 24)).unwrap();
-        // The polygons' chords sag by at most r (1 - cos(π / 24)).
-        let sag = r * (1.0 - (std::f32::consts::PI / 24.0).cos()) + 1e-4;
-        for &d in &[
-            Vec3::new(1.0, 0.3, 0.2),
-            Vec3::new(-0.2, 0.1, 1.0),
-            Vec3::new(0.0, -1.0, -0.7),
-            Vec3::new(0.05, 0.02, -1.0),
-        ] {
-            let dir = d.normalize();
-            for scale in [0.5, 1.5, 3.0] {
-                let sp = s.closest(dir * r * scale).unwrap();
-                assert!((sp.position.length() - r).abs() <= sag, "{sp:?}");
-                assert!(sp.position.normalize().dot(dir) > 0.995);
-                assert_unit(sp.normal);
-                assert_unit(sp.smooth_normal);
-                // Outward winding: both normals point away from the centre.
-                assert!(sp.normal.dot(dir) > 0.95);
-                assert!(sp.smooth_normal.dot(dir) > 0.99);
-                assert!(reproduces(&s, &sp).abs_diff_eq(sp.position, 1e-4));
-                assert!((sp.distance - sp.position.distance(dir * r * scale)).abs() < 1e-5);
-            }
-        }
-        for n in s.vertex_normals() {
-            assert_unit(*n);
-        }
-    }
-
-    #[test]
-    fn mixed_polygons_map_triangles_to_their_face() {
-        // A triangle, a quad and a pentagon side by side in z = 0.
-        let points = vec![
-            Vec3::new(0.0, 0.0, 0.0),
-            Vec3::new(1.0, 0.0, 0.0),
-            Vec3::new(0.0, 1.0, 0.0),
-            Vec3::new(1.0, 1.0, 0.0),
-            Vec3::new(2.0, 0.0, 0.0),
-            Vec3::new(2.0, 1.0, 0.0),
-            Vec3::new(3.0, 0.0, 0.0),
-            Vec3::new(3.5, 0.5, 0.0),
-            Vec3::new(3.0, 1.0, 0.0),
-        ];
-        let mesh =
-            PolyMesh::new(points, &[3, 4, 5], &[0, 1, 2, 1, 4, 5, 3, 4, 6, 7, 8, 5]).unwrap();
-        let s = Surface::new(&mesh).unwrap();
-        assert_eq!(s.triangle_faces(), &[0, 1, 1, 2, 2, 2]);
-        for (p, face) in [
-            (Vec3::new(0.2, 0.2, 1.0), 0),
-            (Vec3::new(1.5, 0.5, 1.0), 1),
-            (Vec3::new(3.2, 0.5, -1.0), 2),
-        ] {
-            let sp = s.closest(p).unwrap();
-            assert_eq!(sp.face, face);
-            assert!(sp.normal.abs_diff_eq(Vec3::Z, 1e-6));
-        }
-        assert!((s.face_area(2).unwrap() - 1.25).abs() < 1e-6);
-        assert!(matches!(
-            s.face_area(3),
-            Err(SurfaceError::FaceOutOfRange { face: 3, faces: 3 })
-        ));
-    }
-
-    #[test]
-    fn degenerate_faces_give_finite_unit_normals() {
-        // The grid with its middle row of quads collapsed to zero height: those quads have no
-        // area, and their vertices are shared with proper quads on both sides.
-        let mut mesh = grid(3);
-        for i in 0..4 {
-            mesh.points[8 + i] = mesh.points[4 + i];
-        }
-        // Plus one isolated polygon with no area at all, far away.
-        let base = mesh.points.len() as u32;
-        mesh.points.extend([Vec3::splat(10.0); 3]);
-        mesh.face_counts.push(3);
-        mesh.face_indices.extend([base, base + 1, base + 2]);
-        let s = Surface::new(&mesh).unwrap();
-        for f in 0..s.num_faces() {
-            assert_unit(s.face_normal(f).unwrap());
-        }
-        for f in 3..6 {
-            assert!(s.face_normal(f).unwrap().abs_diff_eq(Vec3::Z, 1e-6));
-        }
-        for n in s.vertex_normals() {
-            assert_unit(*n);
-        }
-        for p in [
-            Vec3::new(1.5, 1.0, 0.3),
-            Vec3::splat(10.0),
-            Vec3::new(0.5, 1.0, -1.0),
-        ] {
-            let sp = s.closest(p).unwrap();
-            assert_unit(sp.normal);
-            assert_unit(sp.smooth_normal);
-            assert!(sp.barycentric.iter().all(|b| b.is_finite()));
-            assert!(sp.position.is_finite());
-        }
-    }
-
-    #[test]
-    fn local_edge_length_follows_the_mesh_resolution() {
-        // Fine quads (edge 0.25) on the left half, unit quads on the right half.
-        let mut points = Vec::new();
-        let (mut counts, mut indices) = (Vec::new(), Vec::new());
-        let mut quad = |pts: &mut Vec<Vec3>, x: f32, y: f32, e: f32| {
-            let b = pts.len() as u32;
-            pts.extend([
-                Vec3::new(x, y, 0.0),
-                Vec3::new(x + e, y, 0.0),
-                Vec3::new(x + e, y + e, 0.0),
-                Vec3::new(x, y + e, 0.0),
-            ]);
-            counts.push(4);
-            indices.extend([b, b + 1, b + 2, b + 3]);
-        };
-        quad(&mut points, 0.0, 0.0, 0.25);
-        quad(&mut points, 10.0, 0.0, 1.0);
-        let s = Surface::new(&PolyMesh {
-            points,
-            face_counts: counts,
-            face_indices: indices,
-        })
-        .unwrap();
-        assert!((s.local_edge_length(0).unwrap() - 0.25).abs() < 1e-6);
-        assert!((s.local_edge_length(1).unwrap() - 1.0).abs() < 1e-6);
-        assert!((s.mean_edge_length() - 0.625).abs() < 1e-6);
-        let g = Surface::new(&grid(4)).unwrap();
-        let mut scaled = grid(4);
-        for p in &mut scaled.points {
-            *p *= 100.0;
-        }
-        let gs = Surface::new(&scaled).unwrap();
-        for f in 0..16 {
-            let (a, b) = (
-                g.local_edge_length(f).unwrap(),
-                gs.local_edge_length(f).unwrap(),
-            );
-            assert!((b / a - 100.0).abs() < 1e-3);
-        }
-        assert!((gs.bounds().diagonal() / g.bounds().diagonal() - 100.0).abs() < 1e-3);
-    }
-
-    #[test]
-    fn bad_input_is_an_error_not_a_panic() {
-        let mut m = grid(1);
-        m.face_indices[2] = 99;
-        assert!(matches!(
-            Surface::new(&m),
-            Err(SurfaceError::Mesh(MeshError::IndexOutOfRange { .. }))
-        ));
-        let mut m = grid(1);
-        m.face_counts = vec![2];
-        assert!(matches!(Surface::new(&m), Err(SurfaceError::Mesh(_))));
-        let mut m = grid(1);
-        m.points[0].x = f32::NAN;
-        assert!(matches!(Surface::new(&m), Err(SurfaceError::Mesh(_))));
-        assert_eq!(
-            Surface::new(&PolyMesh::default()).unwrap_err(),
-            SurfaceError::NoArea
-        );
-        let flat = PolyMesh {
-            points: vec![Vec3::ZERO, Vec3::X, Vec3::X * 2.0],
-            face_counts: vec![3],
-            face_indices: vec![0, 1, 2],
-        };
-        assert_eq!(Surface::new(&flat).unwrap_err(), SurfaceError::NoArea);
-        let s = Surface::new(&grid(2)).unwrap();
-        assert!(matches!(
-            s.closest(Vec3::new(f32::NAN, 0.0, 0.0)),
-            Err(SurfaceError::NonFiniteQuery(_))
-        ));
-        assert!(matches!(
-            s.closest(Vec3::new(f32::INFINITY, 0.0, 0.0)),
-            Err(SurfaceError::NonFiniteQuery(_))
-        ));
-        assert!(s.local_edge_length(4).is_err());
-        // Finite but enormous queries answer (or fail) without panicking.
-        for p in [
-            Vec3::new(1e30, 0.0, 0.0),
-            Vec3::splat(f32::MAX),
-            Vec3::splat(-f32::MAX),
-        ] {
-            if let Ok(sp) = s.closest(p) {
-                assert!(sp.position.is_finite());
-            }
-        }
-    }
 }

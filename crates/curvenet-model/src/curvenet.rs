@@ -1,7 +1,8 @@
 //! A curvenet as the paper encodes it: a pool of control points in the projection pose plus four
 //! indices per cubic spline. Shared indices — not proximity — connect splines.
 
-use curvenet_geom::CubicBezier;
+use crate::Param;
+use curvenet_geom::{CubicBezier, Vector};
 use glam::Vec3;
 use serde::Serialize;
 
@@ -10,6 +11,24 @@ use serde::Serialize;
 pub enum Basis {
     Bezier,
     CatmullRom,
+}
+
+impl Basis {
+    /// The Bézier traced by a spline's four control points in this basis (in either precision).
+    pub fn to_bezier<V: Vector>(self, p: [V; 4]) -> CubicBezier<V> {
+        match self {
+            Basis::Bezier => CubicBezier(p),
+            Basis::CatmullRom => CubicBezier::from_catmull_rom(p),
+        }
+    }
+
+    /// The four control points in this basis that trace `b` exactly.
+    pub fn from_bezier<V: Vector>(self, b: CubicBezier<V>) -> [V; 4] {
+        match self {
+            Basis::Bezier => b.0,
+            Basis::CatmullRom => b.to_catmull_rom(),
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -50,18 +69,33 @@ pub struct WireParams {
     pub local_influence: f32,
 }
 
+/// A pool or index list that does not make a curvenet. Messages leave the array unnamed (`has 7
+/// entries…`, `[5] = 40 is out of range…`): the caller names [`CurvenetError::param`] in its own
+/// terms.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CurvenetError {
-    #[error("curvenet:splineIndices has {0} entries; it needs 4 per spline")]
+    #[error("has {0} entries; it needs 4 per spline")]
     NotMultipleOfFour(usize),
-    #[error("curvenet:splineIndices[{at}] = {index} is out of range for {points} points")]
+    #[error("[{at}] = {index} is out of range for {points} points")]
     IndexOutOfRange {
         at: usize,
         index: i64,
         points: usize,
     },
-    #[error("points[{0}] is not finite")]
+    #[error("[{0}] is not finite")]
     NonFinitePoint(usize),
+}
+
+impl CurvenetError {
+    /// The array at fault.
+    pub fn param(&self) -> Param {
+        match self {
+            CurvenetError::NotMultipleOfFour(_) | CurvenetError::IndexOutOfRange { .. } => {
+                Param::SplineIndices
+            }
+            CurvenetError::NonFinitePoint(_) => Param::Points,
+        }
+    }
 }
 
 /// The curvenet's geometry and settings (schema fallbacks already applied).
@@ -141,11 +175,8 @@ impl Curvenet {
 
     /// Spline `s` as a Bézier segment over `points` (the pool in any pose).
     pub fn segment(&self, points: &[Vec3], s: usize) -> CubicBezier {
-        let p = self.splines[s].map(|i| points[i as usize]);
-        match self.basis {
-            Basis::Bezier => CubicBezier(p),
-            Basis::CatmullRom => CubicBezier::from_catmull_rom(p),
-        }
+        self.basis
+            .to_bezier(self.splines[s].map(|i| points[i as usize]))
     }
 
     /// The control points that move with knot `k`: the knot and, for Bézier, the tangent handles

@@ -2,6 +2,12 @@
 //! or one set shared by every point when the primvars have constant interpolation (UsdSkel's rigid
 //! case). Weights are kept as authored: UsdSkel does not renormalise them when skinning.
 
+/// How far from 1 the weights of a bound point may sum before `check` reports them and before an
+/// edited binding counts as not normalised. UsdSkel does not renormalise, so a sum off by more
+/// shows as a point pulled toward (or away from) the skeleton's origin; 1e-3 admits weights typed
+/// to three decimals and float round-off, and nothing a renderer would show.
+pub const WEIGHT_SUM_TOLERANCE: f32 = 1e-3;
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum InfluenceError {
     #[error("jointIndices has {indices} entries but jointWeights has {weights}")]
@@ -92,6 +98,20 @@ impl Influences {
             per_point,
             rigid,
         })
+    }
+
+    /// Influences this project's own code packed (authoring, refinement): `per_point` pairs per
+    /// point, so there is nothing to validate. The indices are into the joint list they were
+    /// packed against (an edited curvenet's `skel:joints`, or the skeleton's order).
+    pub fn from_packed(indices: Vec<u32>, weights: Vec<f32>, per_point: usize) -> Influences {
+        debug_assert!(per_point >= 1 && indices.len() == weights.len());
+        debug_assert!(indices.len().is_multiple_of(per_point.max(1)));
+        Influences {
+            indices,
+            weights,
+            per_point,
+            rigid: false,
+        }
     }
 
     /// Whether every point shares one set of influences (constant interpolation).

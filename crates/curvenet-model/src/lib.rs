@@ -6,15 +6,17 @@
 
 pub mod curvenet;
 pub mod influences;
+pub mod param;
 pub mod scene;
 pub mod skeleton;
 
 pub use curvenet::{
     Basis, Curvenet, CurvenetError, DeformerMethod, ProfileParams, RestPose, WireParams,
 };
-pub use influences::{InfluenceError, Influences};
+pub use influences::{InfluenceError, Influences, WEIGHT_SUM_TOLERANCE};
+pub use param::{Param, ParamError};
 pub use scene::{
     frame_range_problem, frames_between, AdjustmentPrim, AnimationPrim, CurvenetPrim, MeshPrim,
-    NormalsPrimvar, Scene, SkelBinding, SkeletonPrim, Subdivision, TimeRange,
+    NormalsPrimvar, Scene, SkelBinding, SkeletonPrim, TimeRange,
 };
 pub use skeleton::{AnimMap, JointPose, SkelError, Skeleton};

@@ -2,7 +2,7 @@
 
 use crate::curvenet::Curvenet;
 use crate::{Influences, Skeleton};
-use curvenet_geom::PolyMesh;
+use curvenet_geom::{PolyMesh, Scheme, SubdivMesh, Tags};
 use glam::{DMat4, Vec3};
 use serde::Serialize;
 
@@ -55,33 +55,12 @@ pub fn frames_between(start: f64, end: f64) -> Vec<f64> {
     (0..=n).map(|i| start + i as f64).collect()
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "camelCase")]
-pub enum Subdivision {
-    None,
-    CatmullClark,
-    Loop,
-    Bilinear,
-}
-
-impl Subdivision {
-    /// The subdivision crate's name for the scheme.
-    pub fn scheme(self) -> curvenet_subdiv::Scheme {
-        match self {
-            Subdivision::None => curvenet_subdiv::Scheme::None,
-            Subdivision::CatmullClark => curvenet_subdiv::Scheme::CatmullClark,
-            Subdivision::Loop => curvenet_subdiv::Scheme::Loop,
-            Subdivision::Bilinear => curvenet_subdiv::Scheme::Bilinear,
-        }
-    }
-}
-
 impl MeshPrim {
     /// The mesh as a subdivision surface description.
-    pub fn subdiv_mesh(&self) -> curvenet_subdiv::SubdivMesh {
-        curvenet_subdiv::SubdivMesh {
+    pub fn subdiv_mesh(&self) -> SubdivMesh {
+        SubdivMesh {
             mesh: self.mesh.clone(),
-            scheme: self.subdivision.scheme(),
+            scheme: self.subdivision,
             tags: self.subdiv_tags.clone(),
         }
     }
@@ -100,10 +79,11 @@ pub struct SkelBinding {
 pub struct MeshPrim {
     pub path: String,
     pub mesh: PolyMesh,
-    pub subdivision: Subdivision,
+    /// `subdivisionScheme`.
+    pub subdivision: Scheme,
     /// `interpolateBoundary`, `triangleSubdivisionRule`, creases and corners: what besides the
     /// scheme shapes the limit surface.
-    pub subdiv_tags: curvenet_subdiv::Tags,
+    pub subdiv_tags: Tags,
     /// `primvars:normals` (or `normals`) with vertex interpolation, when authored.
     pub normals: Option<NormalsPrimvar>,
     /// `orientation = "leftHanded"`: faces wind clockwise, so normals computed from the winding

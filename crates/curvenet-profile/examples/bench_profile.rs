@@ -14,6 +14,7 @@
 use curvenet_geom::mesh::PolyMesh;
 use curvenet_model::{Basis, Curvenet};
 use curvenet_profile::deformer::{DeformerOptions, ProfileDeformer};
+use curvenet_testkit::Tube;
 use glam::{DQuat, DVec3, Vec3};
 use std::error::Error;
 use std::f64::consts::TAU;
@@ -28,36 +29,12 @@ const HEIGHTS: [f64; 5] = [0.433, 1.251, 2.069, 2.887, 3.705];
 /// (name, sides around, rings along): 48 × 30, 192 × 116 and 400 × 235 side vertices.
 const SIZES: [(&str, usize, usize); 3] = [("1k", 48, 29), ("22k", 192, 115), ("94k", 400, 234)];
 
-/// A closed cylinder about z from 0 to HEIGHT: quads around, triangle fans for the caps.
-fn cylinder(around: usize, rings: usize) -> Result<PolyMesh, Box<dyn Error>> {
-    let mut points = Vec::with_capacity(around * (rings + 1));
-    for r in 0..=rings {
-        let z = HEIGHT * r as f64 / rings as f64;
-        for s in 0..around {
-            let a = TAU * s as f64 / around as f64;
-            points.push(Vec3::new(a.cos() as f32, a.sin() as f32, z as f32));
-        }
-    }
-    let id = |r: usize, s: usize| (r * around + s % around) as i32;
-    let (mut counts, mut indices) = (Vec::new(), Vec::new());
-    for r in 0..rings {
-        for s in 0..around {
-            counts.push(4);
-            indices.extend([id(r, s), id(r, s + 1), id(r + 1, s + 1), id(r + 1, s)]);
-        }
-    }
-    // Caps as triangle fans about a centre vertex, wound to face outwards (one n-gon each would
-    // couple every cap vertex with every other in K).
-    for (centre, r, flip) in [(0.0f32, 0, true), (HEIGHT as f32, rings, false)] {
-        let c = points.len() as i32;
-        points.push(Vec3::new(0.0, 0.0, centre));
-        for s in 0..around {
-            let (a, b) = (id(r, s), id(r, s + 1));
-            counts.push(3);
-            indices.extend(if flip { [c, b, a] } else { [c, a, b] });
-        }
-    }
-    Ok(PolyMesh::new(points, &counts, &indices)?)
+/// A closed cylinder about z from 0 to HEIGHT: quads around, triangle fans for the caps (one
+/// n-gon each would couple every cap vertex with every other in K).
+fn cylinder(around: usize, rings: usize) -> PolyMesh {
+    Tube::new_f64(around as u32, rings as u32)
+        .span(0.0, HEIGHT)
+        .capped()
 }
 
 fn on_cylinder(angle: f64, z: f64) -> Vec3 {
@@ -161,7 +138,7 @@ fn bend(cn: &Curvenet, f: usize) -> Vec<Vec3> {
 }
 
 fn run_size(name: &str, around: usize, rings: usize) -> Result<(), Box<dyn Error>> {
-    let mesh = cylinder(around, rings)?;
+    let mesh = cylinder(around, rings);
     let cn = lattice(&HEIGHTS, 6);
     let t = Instant::now();
     let deformer = ProfileDeformer::bind(&mesh, &cn, &DeformerOptions::default())?;
@@ -241,7 +218,7 @@ fn volume(mesh: &PolyMesh, points: &[Vec3]) -> f64 {
 }
 
 fn run_twist() -> Result<(), Box<dyn Error>> {
-    let mesh = cylinder(96, 96)?;
+    let mesh = cylinder(96, 96);
     let rest = volume(&mesh, &mesh.points);
     for (what, cn) in [
         ("rings", lattice(&HEIGHTS, 0)),
@@ -275,7 +252,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             // One 94k bind and nothing else: for instruction-counting profilers.
             let (_, around, rings) = SIZES[2];
             let d = ProfileDeformer::bind(
-                &cylinder(around, rings)?,
+                &cylinder(around, rings),
                 &lattice(&HEIGHTS, 6),
                 &DeformerOptions::default(),
             )?;

@@ -5,6 +5,7 @@
 //! `cargo run --ignore-rust-version --release -p curvenet-profile --example bench_solve`
 
 use curvenet_profile::solve::{Corner, CutMesh, ProfileSolver, SolveOptions};
+use curvenet_testkit::Tube;
 use glam::{DMat3, DQuat, DVec3};
 use std::error::Error;
 use std::time::{Duration, Instant};
@@ -19,14 +20,8 @@ struct Case {
 }
 
 fn cylinder(around: usize, rows: usize, rings: &[usize]) -> Case {
-    let mut vertex_rest = Vec::with_capacity(around * rows);
-    for j in 0..rows {
-        for i in 0..around {
-            let a = i as f64 * std::f64::consts::TAU / around as f64;
-            let z = 2.0 * j as f64 / (rows - 1) as f64;
-            vertex_rest.push(DVec3::new(a.cos(), a.sin(), z));
-        }
-    }
+    let tube = Tube::new_f64(around as u32, rows as u32 - 1).span(0.0, 2.0);
+    let vertex_rest = tube.points();
     let mut sample_of = vec![None; around * rows];
     let mut constraint_rest = Vec::new();
     for &j in rings {
@@ -38,27 +33,20 @@ fn cylinder(around: usize, rows: usize, rings: &[usize]) -> Case {
         }
     }
     let mut mesh = CutMesh::new(vertex_rest, constraint_rest.len());
-    for j in 0..rows - 1 {
-        for i in 0..around {
-            let ids = [
-                (j, i),
-                (j, (i + 1) % around),
-                (j + 1, (i + 1) % around),
-                (j + 1, i),
-            ];
-            mesh.push_face(ids.map(|(row, col)| {
-                let v = row * around + col;
-                let rest = mesh.vertex_rest[v];
-                match sample_of[v] {
-                    // The ring is above this face when it is the face's top row.
-                    Some(s) => {
-                        let side = if row == j + 1 { 0 } else { 1 };
-                        Corner::sample(2 * s + side, rest).on_vertex(v as u32)
-                    }
-                    None => Corner::vertex(v as u32, rest),
+    for (f, quad) in tube.quads().into_iter().enumerate() {
+        let bottom = f / around;
+        mesh.push_face(quad.map(|v| {
+            let rest = mesh.vertex_rest[v as usize];
+            match sample_of[v as usize] {
+                // The ring is above this face when it is the face's top row.
+                Some(s) => {
+                    let top_row = v as usize / around == bottom + 1;
+                    let side = if top_row { 0 } else { 1 };
+                    Corner::sample(2 * s + side, rest).on_vertex(v)
                 }
-            }));
-        }
+                None => Corner::vertex(v, rest),
+            }
+        }));
     }
     Case {
         mesh,

@@ -169,8 +169,7 @@ impl Topology {
         self.knots
             .binary_search_by_key(&index, |k| k.index)
             .ok()
-            .and_then(|at| self.knots.get(at))
-            .map(|k| k.kind)
+            .map(|at| self.knots[at].kind)
     }
 }
 
@@ -191,16 +190,7 @@ pub fn spline_bezier(curvenet: &Curvenet, points: &[Vec3], spline: usize) -> Opt
     for (dst, &i) in p.iter_mut().zip(ids) {
         *dst = points.get(i as usize)?.as_dvec3();
     }
-    Some(match curvenet.basis {
-        Basis::Bezier => p,
-        // The same conversion as `CubicBezier::from_catmull_rom`, kept in f64.
-        Basis::CatmullRom => [
-            p[1],
-            p[1] + (p[2] - p[0]) / 6.0,
-            p[2] - (p[3] - p[1]) / 6.0,
-            p[2],
-        ],
-    })
+    Some(curvenet.basis.to_bezier(p).0)
 }
 
 /// Length of a control polygon.
@@ -219,31 +209,54 @@ fn leaving_direction(b: &[DVec3; 4]) -> Option<DVec3> {
         .map(DVec3::normalize)
 }
 
-/// Checks every spline against the pool and returns its Bézier form.
+/// What is wrong with a spline's control points, found by [`checked_spline`]; analysis and
+/// sampling each report it in their own error type.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum SplineFault {
+    /// The curvenet has no spline of that index.
+    Missing,
+    /// Slot `slot` names control point `index`, outside the pool.
+    OutOfRange { slot: usize, index: u32 },
+    /// Control point `point` is not finite.
+    NonFinite { point: u32 },
+}
+
+/// Spline `spline` over `points` as its Bézier, its control points checked slot by slot: each
+/// in the pool, each finite. The one check of a spline against a pool, for the projection pose
+/// ([`analyse`]) and any other ([`crate::sampling`]).
+pub(crate) fn checked_spline(
+    curvenet: &Curvenet,
+    points: &[Vec3],
+    spline: usize,
+) -> Result<[DVec3; 4], SplineFault> {
+    let ids = curvenet.splines.get(spline).ok_or(SplineFault::Missing)?;
+    for (slot, &index) in ids.iter().enumerate() {
+        match points.get(index as usize) {
+            None => return Err(SplineFault::OutOfRange { slot, index }),
+            Some(p) if !p.is_finite() => return Err(SplineFault::NonFinite { point: index }),
+            Some(_) => {}
+        }
+    }
+    spline_bezier(curvenet, points, spline).ok_or(SplineFault::Missing)
+}
+
+/// Checks every spline against the pool (and against the others: no spline twice, none without
+/// length) and returns its Bézier form.
 fn checked_beziers(curvenet: &Curvenet) -> Result<Vec<[DVec3; 4]>, AnalysisError> {
     let n = curvenet.points.len();
     let mut canonical: BTreeMap<[u32; 4], usize> = BTreeMap::new();
     let mut out = Vec::with_capacity(curvenet.splines.len());
     for (s, ids) in curvenet.splines.iter().enumerate() {
-        for (slot, &index) in ids.iter().enumerate() {
-            match curvenet.points.get(index as usize) {
-                None => {
-                    return Err(AnalysisError::IndexOutOfRange {
-                        spline: s,
-                        slot,
-                        index,
-                        points: n,
-                    })
-                }
-                Some(p) if !p.is_finite() => {
-                    return Err(AnalysisError::NonFinitePoint {
-                        spline: s,
-                        point: index,
-                    })
-                }
-                Some(_) => {}
-            }
-        }
+        let b = checked_spline(curvenet, &curvenet.points, s).map_err(|fault| match fault {
+            SplineFault::OutOfRange { slot, index } => AnalysisError::IndexOutOfRange {
+                spline: s,
+                slot,
+                index,
+                points: n,
+            },
+            SplineFault::NonFinite { point } => AnalysisError::NonFinitePoint { spline: s, point },
+            SplineFault::Missing => AnalysisError::ZeroLengthSpline { spline: s },
+        })?;
         // A spline and its reverse trace the same curve.
         let mut rev = *ids;
         rev.reverse();
@@ -252,8 +265,6 @@ fn checked_beziers(curvenet: &Curvenet) -> Result<Vec<[DVec3; 4]>, AnalysisError
             return Err(AnalysisError::DuplicateSpline { first, second: s });
         }
         canonical.insert(key, s);
-        let b = spline_bezier(curvenet, &curvenet.points, s)
-            .ok_or(AnalysisError::ZeroLengthSpline { spline: s })?;
         if polygon_length(&b) <= 0.0 {
             return Err(AnalysisError::ZeroLengthSpline { spline: s });
         }
@@ -274,20 +285,19 @@ fn walk(
     let mut uses = Vec::new();
     let (mut s, mut from_end) = first;
     loop {
-        match used.get_mut(s) {
-            Some(u) if !*u => *u = true,
-            _ => {
-                return Err(AnalysisError::InconsistentWalk {
-                    knot: start,
-                    spline: s,
-                })
-            }
+        // Every spline index here is one of `ends`', which has one entry per spline.
+        if used[s] {
+            return Err(AnalysisError::InconsistentWalk {
+                knot: start,
+                spline: s,
+            });
         }
+        used[s] = true;
         uses.push(SplineUse {
             spline: s,
             reversed: from_end,
         });
-        let (a, b) = ends.get(s).copied().unwrap_or((start, start));
+        let (a, b) = ends[s];
         let exit = if from_end { a } else { b };
         let arrival = (s, !from_end);
         let next = match incidences.get(&exit) {
@@ -295,7 +305,7 @@ fn walk(
             _ => None,
         };
         match next {
-            Some((s2, e2)) if !used.get(s2).copied().unwrap_or(true) => {
+            Some((s2, e2)) if !used[s2] => {
                 s = s2;
                 from_end = e2;
             }
@@ -349,11 +359,8 @@ pub fn analyse(
             kind: kind_of(inc.len()),
         })
         .collect();
-    let kind = |k: u32| {
-        incidences
-            .get(&k)
-            .map_or(KnotKind::Anchor, |inc| kind_of(inc.len()))
-    };
+    // Asked only of spline ends, which are all keys of `incidences`.
+    let kind = |k: u32| kind_of(incidences[&k].len());
     let intersection_knots: Vec<u32> = knots
         .iter()
         .filter(|k| k.kind == KnotKind::Intersection)
@@ -374,11 +381,8 @@ pub fn analyse(
         if k.kind == KnotKind::Interior {
             continue;
         }
-        let Some(inc) = incidences.get(&k.index) else {
-            continue;
-        };
-        for &(s, at_end) in inc {
-            if used.get(s).copied().unwrap_or(true) {
+        for &(s, at_end) in &incidences[&k.index] {
+            if used[s] {
                 continue;
             }
             let (uses, end_knot) = walk(&ends, &incidences, &mut used, k.index, (s, at_end))?;
@@ -393,10 +397,10 @@ pub fn analyse(
     }
     // Leftovers are rings of interior knots; start each at its lowest spline's first knot.
     for s in 0..ends.len() {
-        if used.get(s).copied().unwrap_or(true) {
+        if used[s] {
             continue;
         }
-        let start = ends.get(s).map_or(0, |e| e.0);
+        let start = ends[s].0;
         let (uses, end_knot) = walk(&ends, &incidences, &mut used, start, (s, false))?;
         curves.push(Curve {
             splines: uses,
@@ -414,15 +418,13 @@ pub fn analyse(
             let CurveEnd::Intersection(i) = end else {
                 continue;
             };
-            let used_spline = if at_end {
-                curve.splines.last()
+            // A walk takes at least one spline.
+            let u = if at_end {
+                curve.splines[curve.splines.len() - 1]
             } else {
-                curve.splines.first()
+                curve.splines[0]
             };
-            let Some(u) = used_spline else { continue };
-            let Some(b) = beziers.get(u.spline) else {
-                continue;
-            };
+            let b = &beziers[u.spline];
             // Leaving the knot: forward along the spline if the walk and the spline agree at a
             // start, or disagree at an end.
             let forward = u.reversed == at_end;
@@ -433,19 +435,13 @@ pub fn analyse(
             };
             let dir = leaving_direction(&q)
                 .ok_or(AnalysisError::ZeroLengthSpline { spline: u.spline })?;
-            if let Some(fan) = fans.get_mut(i) {
-                fan.push((Spoke { curve: c, at_end }, u.spline, dir));
-            }
+            fans[i].push((Spoke { curve: c, at_end }, u.spline, dir));
         }
     }
 
     let mut intersections = Vec::with_capacity(fans.len());
     for (&knot, fan) in intersection_knots.iter().zip(fans) {
-        let p = curvenet
-            .points
-            .get(knot as usize)
-            .copied()
-            .unwrap_or(Vec3::NAN);
+        let p = curvenet.points[knot as usize];
         let n = normal_at(knot, p)
             .map(|n| n.as_dvec3())
             .filter(|n| n.is_finite() && n.length() > 0.0)
@@ -459,7 +455,8 @@ pub fn analyse(
             }
             projected.push((spoke, d.normalize()));
         }
-        let u = projected.first().map_or(DVec3::X, |p| p.1);
+        // Three spline ends or more meet here, each a spoke.
+        let u = projected[0].1;
         let v = n.cross(u);
         let mut sorted: Vec<(f64, Spoke)> = projected
             .iter()

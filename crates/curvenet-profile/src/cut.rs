@@ -1,15 +1,16 @@
 //! The cut-cell binding (de Goes et al. 2022, §4–5): the input mesh cut along the sampled
-//! curvenet, as the [`CutMesh`] the solver consumes, plus a per-sample binding to the surface.
+//! curvenet, as the [`CutMesh`] the solver consumes, plus each sample's projection onto the
+//! surface: together a [`Cut`].
 //!
 //! Built once, in the projection pose, by [`bind`]:
 //!
 //! 1. **Projection.** Every rest sample q̆ goes to its closest surface point p̆ and is classified
 //!    with the snapping tolerance ε = [`SNAP_RATIO`] × the bounding-box diagonal D: within ε of a
 //!    mesh vertex it *is* that vertex, within ε of an edge it lies on that edge, otherwise inside
-//!    its face ([`SampleBinding::location`]); p̆ is snapped accordingly. A sample farther than
+//!    its face ([`ProjectedSample::location`]); p̆ is snapped accordingly. A sample farther than
 //!    [`BindOptions::max_distance_ratio`] × D from the surface is an error naming it. The offset
-//!    p̆ − q̆ is kept ([`SampleBinding::offset`]) for the offset-preserving targets
-//!    p = q − F (q̆ − p̆); at rest those targets are p̆ ([`Binding::rest_targets`]). The samples of
+//!    p̆ − q̆ is kept ([`ProjectedSample::offset`]) for the offset-preserving targets
+//!    p = q − F (q̆ − p̆); at rest those targets are p̆ ([`Cut::rest_targets`]). The samples of
 //!    one knot (an intersection is sampled once per curve end) become one point.
 //! 2. **Tracing** (`trace.rs`). Each segment (two consecutive samples of a curve) is walked over
 //!    the surface as straight pieces, each inside one face or along one edge. From a point inside
@@ -43,7 +44,7 @@
 //!
 //! **Islands.** A connected part of the curvenet that lies inside a single face, touching none of
 //! its edges or vertices, cannot cut it into anything but holes, which the polygon Laplacian has
-//! no room for. It is removed: its samples are flagged ([`SampleBinding::island`]), no corner
+//! no room for. It is removed: its samples are flagged ([`ProjectedSample::island`]), no corner
 //! refers to their constraints, and whatever the frames say about them has no effect on the mesh.
 //!
 //! **Boundaries.** A curve may run along, end on or touch a boundary edge or vertex; beside a
@@ -74,7 +75,7 @@ mod geom;
 mod tests;
 mod trace;
 
-use geom::{barycentric, edge_key, refine, FaceGeom, Topology};
+use geom::{barycentric, edge_key, refine, FaceGeom, MeshGeom};
 
 /// The snapping tolerance, relative to the mesh's bounding-box diagonal.
 pub const SNAP_RATIO: f64 = 1e-5;
@@ -143,7 +144,7 @@ fn where_text(sample: Option<usize>, face: Option<usize>) -> String {
     }
 }
 
-/// Binding settings.
+/// Settings of [`bind`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BindOptions {
     /// The farthest a rest sample may be from the surface, relative to the bounding-box diagonal.
@@ -197,9 +198,9 @@ impl SurfaceLocation {
     }
 }
 
-/// Where a rest sample sits on the surface.
+/// A rest sample projected onto the surface: where it sits there.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SampleBinding {
+pub struct ProjectedSample {
     /// An input face holding the (snapped) surface point.
     pub face: usize,
     /// Its fan triangle ([`Surface::triangles`]).
@@ -233,28 +234,29 @@ pub struct Crossing {
     pub position: DVec3,
 }
 
-/// The cut mesh and what it was bound to.
+/// The input mesh cut along the sampled curvenet: the cut mesh, and where its corners and the
+/// samples lie on the input mesh.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Binding {
+pub struct Cut {
     /// What [`crate::solve::ProfileSolver::new`] takes; constraint `2k` is sample `k`'s left side,
     /// `2k + 1` its right side.
-    pub cut: CutMesh,
+    pub mesh: CutMesh,
     /// The input face each cut face came from.
     pub face_origin: Vec<usize>,
-    /// Where each cut corner lies on the input mesh, parallel to `cut.corners`: vertex corners
+    /// Where each cut corner lies on the input mesh, parallel to `mesh.corners`: vertex corners
     /// and corners where the curve passes a vertex at that vertex, crossings on their edge,
     /// samples wherever they were bound. To carry the cut mesh onto a deformed copy of the input
     /// mesh, evaluate these there ([`SurfaceLocation::position`]).
     pub corner_locations: Vec<SurfaceLocation>,
     /// One per sample, in global sample order.
-    pub samples: Vec<SampleBinding>,
+    pub samples: Vec<ProjectedSample>,
     /// Every cut vertex between samples (on an edge or at a vertex).
     pub crossings: Vec<Crossing>,
     /// ε, the snapping tolerance used.
     pub tolerance: f64,
 }
 
-impl Binding {
+impl Cut {
     /// The rest constraint targets x̆_c: each sample's surface point, once per side.
     pub fn rest_targets(&self) -> Vec<DVec3> {
         self.samples
@@ -324,15 +326,17 @@ impl Points {
         Ok(id)
     }
 
-    fn of_end(&self, end: End) -> Option<usize> {
+    /// The point of a piece's end: tracing registers every sample's before any piece and each
+    /// crossing's as it makes it.
+    fn of_end(&self, end: End) -> usize {
         match end {
-            End::Sample(k) => self.of_sample.get(k).copied(),
-            End::Crossing(c) => self.of_crossing.get(c).copied(),
+            End::Sample(k) => self.of_sample[k],
+            End::Crossing(c) => self.of_crossing[c],
         }
     }
 
-    fn get(&self, id: usize) -> Option<&Point> {
-        self.list.get(id)
+    fn get(&self, id: usize) -> &Point {
+        &self.list[id]
     }
 }
 
@@ -343,7 +347,7 @@ pub fn bind(
     sampling: &Sampling,
     positions: &[DVec3],
     options: &BindOptions,
-) -> Result<Binding, CutError> {
+) -> Result<Cut, CutError> {
     bind_on(mesh, &Surface::new(mesh)?, sampling, positions, options)
 }
 
@@ -355,7 +359,7 @@ pub fn bind_on(
     sampling: &Sampling,
     positions: &[DVec3],
     options: &BindOptions,
-) -> Result<Binding, CutError> {
+) -> Result<Cut, CutError> {
     let ratio = options.max_distance_ratio;
     if !(ratio.is_finite() && ratio >= 0.0) {
         return Err(CutError::BadOptions(ratio));
@@ -381,7 +385,7 @@ pub fn bind_on(
     let diagonal = (hi - lo).length();
     let eps = SNAP_RATIO * diagonal;
     let max_distance = ratio * diagonal;
-    let topo = Topology::new(mesh, points)?;
+    let mesh_geom = MeshGeom::new(mesh, points)?;
 
     // Curve of each sample, for error messages, and the sampling's numbering.
     let mut curve_of = vec![0usize; n_samples];
@@ -393,10 +397,9 @@ pub fn bind_on(
                 first: curve.first,
             });
         }
+        // Contiguous from 0, so every range lies within the `n_samples` samples.
         for k in curve.range() {
-            if let Some(slot) = curve_of.get_mut(k) {
-                *slot = c;
-            }
+            curve_of[k] = c;
         }
         expected_first += curve.samples.len();
     }
@@ -404,7 +407,7 @@ pub fn bind_on(
     // (1) Projection and classification.
     let mut samples = Vec::with_capacity(n_samples);
     for (k, q) in positions.iter().enumerate() {
-        let curve = curve_of.get(k).copied().unwrap_or(0);
+        let curve = curve_of[k];
         if !q.is_finite() {
             return Err(CutError::NonFiniteSample { sample: k, curve });
         }
@@ -417,7 +420,7 @@ pub fn bind_on(
                 face: sp.face,
                 what: "closest point on an unknown triangle",
             })?;
-        let corners = tri.map(|v| topo.point(v));
+        let corners = tri.map(|v| mesh_geom.point(v));
         let (p, bary) = refine(*q, corners).unwrap_or_else(|| {
             let b = sp.barycentric.map(f64::from);
             let sum = b[0] + b[1] + b[2];
@@ -437,13 +440,13 @@ pub fn bind_on(
                 tolerance: max_distance,
             });
         }
-        let face = topo.face(sp.face).ok_or(CutError::Arrangement {
+        let face = mesh_geom.face(sp.face).ok_or(CutError::Arrangement {
             face: sp.face,
             what: "closest point on an unknown face",
         })?;
         let (location, p) = classify(face, sp.face, tri, p, bary, eps, k)?;
         let bary = barycentric(p, corners).unwrap_or(bary);
-        samples.push(SampleBinding {
+        samples.push(ProjectedSample {
             face: sp.face,
             triangle: sp.triangle,
             barycentric: bary,
@@ -462,10 +465,7 @@ pub fn bind_on(
         let Some(knot) = s.knot else { continue };
         match by_knot.get(&knot) {
             Some(&first) => {
-                let (Some(pa), Some(pb)) = (samples.get(first).copied(), samples.get(k).copied())
-                else {
-                    continue;
-                };
+                let (pa, pb) = (samples[first], samples[k]);
                 let distance = (pa.surface - pb.surface).length();
                 if distance > eps {
                     return Err(CutError::SplitKnot {
@@ -475,14 +475,11 @@ pub fn bind_on(
                         distance,
                     });
                 }
-                if let (Some(g), Some(s)) = (group.get_mut(k), samples.get_mut(k)) {
-                    *g = first;
-                    let q = positions.get(k).copied().unwrap_or(pa.surface);
-                    *s = SampleBinding {
-                        offset: pa.surface - q,
-                        ..pa
-                    };
-                }
+                group[k] = first;
+                samples[k] = ProjectedSample {
+                    offset: pa.surface - positions[k],
+                    ..pa
+                };
             }
             None => {
                 by_knot.insert(knot, k);
@@ -491,7 +488,7 @@ pub fn bind_on(
     }
     let mut registry = Points::default();
     for (k, s) in samples.iter().enumerate() {
-        let g = group.get(k).copied().unwrap_or(k);
+        let g = group[k];
         let id = if g == k {
             registry.add(
                 Point {
@@ -502,21 +499,18 @@ pub fn bind_on(
                 s.face,
             )?
         } else {
-            registry
-                .of_sample
-                .get(g)
-                .copied()
-                .ok_or(CutError::TooLarge)?
+            // The knot's first sample, registered already.
+            registry.of_sample[g]
         };
         registry.of_sample.push(id);
     }
 
     // (2) Tracing.
     let mut crossings: Vec<Crossing> = Vec::new();
-    let mut pieces: Vec<Vec<Piece>> = vec![Vec::new(); topo.faces.len()];
+    let mut pieces: Vec<Vec<Piece>> = vec![Vec::new(); mesh_geom.faces.len()];
     {
         let mut tracer = trace::Tracer {
-            topo: &topo,
+            mesh_geom: &mesh_geom,
             samples: &samples,
             eps,
             points: &mut registry,
@@ -533,42 +527,44 @@ pub fn bind_on(
     }
 
     // (3) Arrangements, face by face: untouched faces stay as they are.
-    let mut touched = vec![false; topo.faces.len()];
+    let mut touched = vec![false; mesh_geom.faces.len()];
     for (f, list) in pieces.iter().enumerate() {
         if !list.is_empty() {
             touched[f] = true;
         }
     }
     for &v in registry.by_vertex.keys() {
-        for &(f, _) in topo.vertex_faces.get(v as usize).map_or(&[][..], |l| l) {
+        for &(f, _) in mesh_geom
+            .vertex_faces
+            .get(v as usize)
+            .map_or(&[][..], |l| l)
+        {
             touched[f] = true;
         }
     }
     for key in registry.by_edge.keys() {
-        for &(f, _) in topo.edge_faces(*key) {
+        for &(f, _) in mesh_geom.edge_faces(*key) {
             touched[f] = true;
         }
     }
-    let mut rebuilt: Vec<corners::Rebuilt> = Vec::with_capacity(topo.faces.len());
+    let mut rebuilt: Vec<corners::Rebuilt> = Vec::with_capacity(mesh_geom.faces.len());
     let mut island = vec![false; n_samples];
-    for (f, face) in topo.faces.iter().enumerate() {
-        if !touched.get(f).copied().unwrap_or(false) {
+    for (f, face) in mesh_geom.faces.iter().enumerate() {
+        if !touched[f] {
             rebuilt.push(corners::Rebuilt::Untouched(f));
             continue;
         }
         let input = arrangement::FaceInput {
             face: f,
             geom: face,
-            pieces: pieces.get(f).map(Vec::as_slice).unwrap_or(&[]),
+            pieces: &pieces[f],
             points: &registry,
             crossings: &crossings,
             eps,
         };
         let out = arrangement::build(&input)?;
         for k in out.island_samples {
-            if let Some(slot) = island.get_mut(k) {
-                *slot = true;
-            }
+            island[k] = true;
         }
         rebuilt.extend(out.faces.into_iter().map(|c| corners::Rebuilt::Cut(f, c)));
     }
@@ -578,10 +574,10 @@ pub fn bind_on(
 
     // (4) Corner sources, offsets and locations.
     let (cut, face_origin, corner_locations) =
-        corners::resolve(rebuilt, &topo, &registry, &samples, n_samples)?;
+        corners::resolve(rebuilt, &mesh_geom, &registry, &samples, n_samples)?;
     cut.validate()?;
-    Ok(Binding {
-        cut,
+    Ok(Cut {
+        mesh: cut,
         face_origin,
         corner_locations,
         samples,
@@ -601,23 +597,14 @@ fn classify(
     eps: f64,
     sample: usize,
 ) -> Result<(SurfaceLocation, DVec3), CutError> {
-    if let Some(k) =
-        (0..face.len()).find(|&k| (face.p3.get(k).copied().unwrap_or(p) - p).length() <= eps)
-    {
-        let v = face.verts.get(k).copied().unwrap_or(0);
-        return Ok((
-            SurfaceLocation::Vertex(v),
-            face.p3.get(k).copied().unwrap_or(p),
-        ));
+    if let Some(k) = (0..face.len()).find(|&k| (face.p3[k] - p).length() <= eps) {
+        return Ok((SurfaceLocation::Vertex(face.verts[k]), face.p3[k]));
     }
     // On an edge: within ε of it, measured in the face's plane where it has one (a point the
     // f32 query put a hair outside the face counts too), else in space.
     let mut best: Option<(f64, usize, f64)> = None;
     for k in 0..face.len() {
-        let (a3, b3) = (
-            face.p3.get(k).copied().unwrap_or(p),
-            face.p3.get((k + 1) % face.len()).copied().unwrap_or(p),
-        );
+        let (a3, b3) = face.edge3(k);
         let e = b3 - a3;
         let len2 = e.length_squared();
         if len2 == 0.0 {
@@ -641,10 +628,7 @@ fn classify(
     }
     if let Some((_, k, s)) = best {
         let (u, v) = face.edge_verts(k);
-        let (a3, b3) = (
-            face.p3.get(k).copied().unwrap_or(p),
-            face.p3.get((k + 1) % face.len()).copied().unwrap_or(p),
-        );
+        let (a3, b3) = face.edge3(k);
         let key = edge_key(u, v);
         let s_key = if u == key.0 { s } else { 1.0 - s };
         return Ok((

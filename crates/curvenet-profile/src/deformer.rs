@@ -43,16 +43,17 @@
 //! ([`warp`]), rest frames are rebuilt there, and the factor of K is reused.
 
 use crate::analysis::{self, AnalysisError, Topology};
-use crate::cut::{self, BindOptions, CutError, SampleBinding};
-use crate::frames::{self, smallest_rotation, FrameError, Frames, Side};
+use crate::cut::{self, BindOptions, CutError, ProjectedSample};
+use crate::frames::{self, smallest_rotation, FrameError, Frames};
 use crate::sampling::{self, Sampling, SamplingError};
 use crate::solve::{
-    FrameStats, FrameWorkspace, ProfileSolver, RestPose, SolveError, SolveOptions, VertexRole,
+    FrameStats, FrameWorkspace, ProfileSolver, RestGeometry, SolveError, SolveOptions, VertexRole,
 };
 use curvenet_geom::mesh::PolyMesh;
 use curvenet_geom::surface::{Surface, SurfaceError};
-use curvenet_model::{Curvenet, MeshPrim, RestPose as RestMode, Subdivision};
+use curvenet_model::{Curvenet, RestPose as RestMode};
 use glam::{DMat3, DVec3, Vec3};
+use std::borrow::Cow;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 use warp::Anchor;
@@ -111,19 +112,19 @@ impl ProfileError {
         }
     }
 
-    /// The curvenet property (its USD schema name) whose value caused a bind error, where one
-    /// property is to blame.
-    pub fn property(&self) -> Option<&'static str> {
+    /// The curvenet parameter whose value caused a bind error, where one is to blame.
+    pub fn param(&self) -> Option<curvenet_model::Param> {
         use crate::analysis::AnalysisError as A;
         use crate::sampling::SamplingError as S;
+        use curvenet_model::Param;
         match self {
-            ProfileError::Sampling(S::BadSamplesPerSpline(_)) => Some("curvenet:samplesPerSpline"),
+            ProfileError::Sampling(S::BadSamplesPerSpline(_)) => Some(Param::SamplesPerSpline),
             ProfileError::Analysis(A::IndexOutOfRange { .. } | A::DuplicateSpline { .. })
-            | ProfileError::Sampling(S::MissingSpline { .. }) => Some("curvenet:splineIndices"),
+            | ProfileError::Sampling(S::MissingSpline { .. }) => Some(Param::SplineIndices),
             ProfileError::Analysis(A::NonFinitePoint { .. } | A::ZeroLengthSpline { .. })
             | ProfileError::Sampling(S::NonFinitePoint { .. } | S::ZeroLengthSpline { .. })
             | ProfileError::Cut(CutError::TooFar { .. } | CutError::NonFiniteSample { .. }) => {
-                Some("points")
+                Some(Param::Points)
             }
             _ => None,
         }
@@ -140,33 +141,6 @@ pub struct DeformerOptions {
     /// of both solves). 0: no limit, the
     /// paper's behaviour (the whole component a curve touches follows the curvenet).
     pub reach: f64,
-}
-
-impl DeformerOptions {
-    /// The options a rig asks for: the curvenet's reach; its `surfaceTolerance`, where authored
-    /// and looser than the samples' default (1 % of the diagonal); and — on a mesh whose scheme
-    /// subdivides — room for samples to stand off the cage. A curvenet drawn on the limit surface
-    /// a renderer shows lies inside a coarse cage by up to about an edge length; the cut binds to
-    /// the cage and the offset-preserving targets carry that distance along, so the default would
-    /// refuse what is a correct rig.
-    pub fn for_rig(mesh: &MeshPrim, curvenet: &Curvenet) -> DeformerOptions {
-        let mut options = DeformerOptions {
-            reach: f64::from(curvenet.profile.dropoff_distance),
-            ..DeformerOptions::default()
-        };
-        let tolerance = f64::from(curvenet.surface_tolerance);
-        if tolerance.is_finite() && tolerance > 0.0 {
-            options.bind.max_distance_ratio = options.bind.max_distance_ratio.max(tolerance);
-        }
-        if mesh.subdivision != Subdivision::None {
-            let d = f64::from(mesh.mesh.bounds().diagonal());
-            let edge = f64::from(mesh.mesh.mean_edge_length());
-            if d > 0.0 && edge.is_finite() {
-                options.bind.max_distance_ratio = options.bind.max_distance_ratio.max(edge / d);
-            }
-        }
-        options
-    }
 }
 
 /// Timings and sizes of [`ProfileDeformer::bind`].
@@ -219,7 +193,7 @@ pub struct ProfileDeformer {
     topology: Topology,
     sampling: Sampling,
     rest: RestState,
-    samples: Vec<SampleBinding>,
+    samples: Vec<ProjectedSample>,
     /// Where each sample's surface point p̆ sits, for the `preceding` warp.
     sample_anchors: Vec<Anchor>,
     /// The fan triangle each sample projected into (its turn is the sample's), and that
@@ -260,7 +234,7 @@ fn sample_tangents(sampling: &Sampling, positions: &[DVec3]) -> Vec<DVec3> {
         let range = cs.range();
         let n = range.len();
         for j in 0..n {
-            let at = |i: usize| positions.get(range.start + i).copied();
+            let at = |i: usize| positions[range.start + i];
             let (a, b) = if j + 1 < n {
                 (at(j), at(j + 1))
             } else if cs.closed {
@@ -268,9 +242,7 @@ fn sample_tangents(sampling: &Sampling, positions: &[DVec3]) -> Vec<DVec3> {
             } else {
                 (at(j.saturating_sub(1)), at(j))
             };
-            if let (Some(a), Some(b), Some(slot)) = (a, b, out.get_mut(range.start + j)) {
-                *slot = (b - a).normalize_or_zero();
-            }
+            out[range.start + j] = (b - a).normalize_or_zero();
         }
     }
     out
@@ -328,50 +300,39 @@ impl ProfileDeformer {
         })
         .map_err(ProfileError::Frames)?;
         let t1 = Instant::now();
-        let mut binding = cut::bind_on(mesh, &surface, &sampling, &rest_positions, &options.bind)
+        let mut cut = cut::bind_on(mesh, &surface, &sampling, &rest_positions, &options.bind)
             .map_err(ProfileError::Cut)?;
-        if binding.cut.num_constraints != 2 * sampling.len()
-            || binding.samples.len() != sampling.len()
-        {
+        if cut.mesh.num_constraints != 2 * sampling.len() || cut.samples.len() != sampling.len() {
             return Err(ProfileError::ConstraintCount {
-                got: binding.cut.num_constraints,
+                got: cut.mesh.num_constraints,
                 samples: sampling.len(),
             });
         }
         let far = reach::beyond(&mesh.points, &rest_positions, options.reach);
-        let pins = reach::pin(&mut binding.cut, &far);
-        let pin_rest = pins
-            .iter()
-            .map(|&v| {
-                mesh.points
-                    .get(v as usize)
-                    .map_or(DVec3::NAN, |p| p.as_dvec3())
-            })
-            .collect();
-        let sample_anchors: Vec<Anchor> = binding
+        let pins = reach::pin(&mut cut.mesh, &far);
+        let pin_rest = reach::pin_targets(&pins, &mesh.points);
+        let sample_anchors: Vec<Anchor> = cut
             .samples
             .iter()
             .map(|b| Anchor::from_location(&b.location))
             .collect();
-        let (sample_triangles, sample_anchor_normals) =
-            sample_triangles(&binding.samples, &surface).map_err(ProfileError::Surface)?;
+        let (sample_triangles, sample_anchor_normals) = sample_triangles(&cut.samples, &surface);
         // Pinned corners (reach) stand on their vertex, as their location already says.
-        let corner_anchors: Vec<Anchor> = binding
+        let corner_anchors: Vec<Anchor> = cut
             .corner_locations
             .iter()
             .map(Anchor::from_location)
             .collect();
-        if corner_anchors.len() != binding.cut.corners.len() {
+        if corner_anchors.len() != cut.mesh.corners.len() {
             return Err(ProfileError::InputLength {
                 what: "corner locations",
                 len: corner_anchors.len(),
-                expected: binding.cut.corners.len(),
+                expected: cut.mesh.corners.len(),
             });
         }
-        let corner_rest = binding.cut.corners.iter().map(|c| c.rest).collect();
+        let corner_rest = cut.mesh.corners.iter().map(|c| c.rest).collect();
         let t2 = Instant::now();
-        let solver =
-            ProfileSolver::new(&binding.cut, &options.solve).map_err(ProfileError::Solve)?;
+        let solver = ProfileSolver::new(&cut.mesh, &options.solve).map_err(ProfileError::Solve)?;
         let workspace = solver.workspace().map_err(ProfileError::Solve)?;
         let t3 = Instant::now();
         let report = BindReport {
@@ -379,13 +340,13 @@ impl ProfileDeformer {
             cut: t2 - t1,
             factor: t3 - t2,
             samples: sampling.len(),
-            constraints: binding.cut.num_constraints,
-            cut_faces: binding.cut.num_faces(),
+            constraints: cut.mesh.num_constraints,
+            cut_faces: cut.mesh.num_faces(),
             unknowns: solver.num_unknowns(),
             held_vertices: solver.held_vertices().len(),
             pinned_vertices: pins.len(),
         };
-        let offsets = binding.samples.iter().map(|b| b.offset).collect();
+        let offsets = cut.samples.iter().map(|b| b.offset).collect();
         Ok(ProfileDeformer {
             curvenet: curvenet.clone(),
             topology,
@@ -397,7 +358,7 @@ impl ProfileDeformer {
                 frames: rest_frames,
                 offsets,
             },
-            samples: binding.samples,
+            samples: cut.samples,
             sample_anchors,
             sample_triangles,
             sample_anchor_normals,
@@ -448,8 +409,8 @@ impl ProfileDeformer {
         }
     }
 
-    /// Each sample's binding to the rest surface (p̆, its offset p̆ − q̆, islands).
-    pub fn sample_bindings(&self) -> &[SampleBinding] {
+    /// Each sample's projection onto the rest surface (p̆, its offset p̆ − q̆, islands).
+    pub fn projected_samples(&self) -> &[ProjectedSample] {
         &self.samples
     }
 
@@ -522,11 +483,7 @@ impl ProfileDeformer {
         let tangents_posed = sample_tangents(&self.sampling, posed_samples);
         let normal_at = |p: DVec3| -> Option<DVec3> {
             let k = posed_samples.iter().position(|q| *q == p)?;
-            let n = rest.normals.get(k).copied()?;
-            let (tr, tp) = (
-                rest.tangents.get(k).copied()?,
-                tangents_posed.get(k).copied()?,
-            );
+            let (n, tr, tp) = (rest.normals[k], rest.tangents[k], tangents_posed[k]);
             if tr == DVec3::ZERO || tp == DVec3::ZERO {
                 return Some(n);
             }
@@ -550,11 +507,13 @@ impl ProfileDeformer {
         }
         let f_c = gradients.constraints();
         let mut x_c = Vec::with_capacity(f_c.len());
-        for (k, (q, offset)) in posed_samples.iter().zip(&rest.offsets).enumerate() {
-            for side in [Side::Left, Side::Right] {
-                let f = gradients.get(k, side).unwrap_or(DMat3::IDENTITY);
-                x_c.push(*q + f * *offset);
-            }
+        for ((q, offset), (left, right)) in posed_samples
+            .iter()
+            .zip(&rest.offsets)
+            .zip(gradients.left.iter().zip(&gradients.right))
+        {
+            x_c.push(*q + *left * *offset);
+            x_c.push(*q + *right * *offset);
         }
         Ok((f_c, x_c))
     }
@@ -568,31 +527,22 @@ impl ProfileDeformer {
             Vec::with_capacity(n),
             Vec::with_capacity(n),
         );
+        // Every anchor was made on the welded bind mesh, whose vertex count `incoming` has.
         for (k, anchor) in self.sample_anchors.iter().enumerate() {
-            let surface = anchor.at(incoming).ok_or(ProfileError::InputLength {
-                what: "incoming points",
-                len: incoming.len(),
-                expected: self.num_welded,
-            })?;
+            let surface = anchor.on(incoming);
             let turn = warp::turn(
-                self.sample_anchor_normals
-                    .get(k)
-                    .copied()
-                    .unwrap_or(DVec3::ZERO),
-                self.sample_triangles
-                    .get(k)
-                    .and_then(|t| t.normal(incoming))
-                    .unwrap_or(DVec3::ZERO),
+                self.sample_anchor_normals[k],
+                self.sample_triangles[k].triangle_normal(incoming),
             );
-            let offset = turn * self.rest.offsets.get(k).copied().unwrap_or(DVec3::ZERO);
+            let offset = turn * self.rest.offsets[k];
             positions.push(surface - offset);
-            normals.push(turn * self.rest.normals.get(k).copied().unwrap_or(DVec3::ZERO));
+            normals.push(turn * self.rest.normals[k]);
             offsets.push(offset);
         }
         let tangents = sample_tangents(&self.sampling, &positions);
         let normal_at = |p: DVec3| -> Option<DVec3> {
             let k = positions.iter().position(|q| *q == p)?;
-            normals.get(k).copied().filter(|n| *n != DVec3::ZERO)
+            Some(normals[k]).filter(|n| *n != DVec3::ZERO)
         };
         let frames = frames::frames_near(
             &self.topology,
@@ -649,6 +599,7 @@ impl ProfileDeformer {
         self.run(posed_pool, Some((incoming, mode)), out, &mut ws)
     }
 
+    /// One frame, as the module docs list its steps, on the welded mesh.
     fn run(
         &self,
         posed_pool: &[Vec3],
@@ -657,9 +608,33 @@ impl ProfileDeformer {
         ws: &mut FrameWorkspace,
     ) -> Result<FrameReport, ProfileError> {
         let t0 = Instant::now();
+        let given = layer.map(|(incoming, _)| incoming);
+        self.check_frame(out.len(), given)?;
+        let welded = given.map(|incoming| self.welded(incoming));
+        let layer = welded.as_deref().zip(layer.map(|(_, mode)| mode));
+        let posed = self.posed_samples(posed_pool)?;
+        let (f_c, x_c) = self.frame_constraints(&posed, layer)?;
+        let t1 = Instant::now();
+        let layer_rest = layer.map(|(incoming, mode)| self.layer_rest(incoming, mode));
+        let rest = layer_rest
+            .as_ref()
+            .map(|(corners, vertices)| RestGeometry { corners, vertices });
+        self.solver
+            .deform(&f_c, &x_c, rest, ws)
+            .map_err(ProfileError::Solve)?;
+        self.write_output(ws.positions(), given, out)?;
+        Ok(FrameReport {
+            constraints: t1 - t0,
+            solve: ws.stats(),
+            total: t0.elapsed(),
+        })
+    }
+
+    /// Refuses output or incoming positions for another number of vertices than the mesh's.
+    fn check_frame(&self, out: usize, incoming: Option<&[Vec3]>) -> Result<(), ProfileError> {
         for (what, len) in [
-            ("output positions", Some(out.len())),
-            ("incoming points", layer.map(|(p, _)| p.len())),
+            ("output positions", Some(out)),
+            ("incoming points", incoming.map(<[Vec3]>::len)),
         ] {
             if let Some(len) = len.filter(|&l| l != self.num_vertices) {
                 return Err(ProfileError::InputLength {
@@ -669,57 +644,56 @@ impl ProfileDeformer {
                 });
             }
         }
-        let given = layer.map(|(incoming, _)| incoming);
-        let gathered: Vec<Vec3>;
-        let layer = match (layer, &self.weld) {
-            (Some((incoming, mode)), Some(w)) => {
-                gathered = w.gather(incoming);
-                Some((&gathered[..], mode))
-            }
-            (layer, _) => layer,
-        };
-        let posed = self.posed_samples(posed_pool)?;
+        Ok(())
+    }
+
+    /// Incoming positions of the mesh as given, on the welded mesh the deformer works on.
+    fn welded<'a>(&self, incoming: &'a [Vec3]) -> Cow<'a, [Vec3]> {
+        match &self.weld {
+            Some(w) => Cow::Owned(w.gather(incoming)),
+            None => Cow::Borrowed(incoming),
+        }
+    }
+
+    /// The solver's f_c and x_c for one frame: the samples' against the frame's rest state (the
+    /// bound one, or carried onto the incoming mesh under `preceding`), then the pins'.
+    fn frame_constraints(
+        &self,
+        posed: &[DVec3],
+        layer: Option<(&[Vec3], RestMode)>,
+    ) -> Result<(Vec<DMat3>, Vec<DVec3>), ProfileError> {
         let warped = match layer {
             Some((incoming, RestMode::Preceding)) => Some(self.warped_rest(incoming)?),
             _ => None,
         };
         let (mut f_c, mut x_c) =
-            self.constraints_against(warped.as_ref().unwrap_or(&self.rest), &posed)?;
+            self.constraints_against(warped.as_ref().unwrap_or(&self.rest), posed)?;
         // Pinned vertices: the identity gradient and where they come in (or stand at rest).
         f_c.extend(self.pins.iter().map(|_| DMat3::IDENTITY));
         match layer {
-            Some((incoming, _)) => x_c.extend(self.pins.iter().map(|&v| {
-                incoming
-                    .get(v as usize)
-                    .map_or(DVec3::NAN, |p| p.as_dvec3())
-            })),
+            Some((incoming, _)) => x_c.extend(reach::pin_targets(&self.pins, incoming)),
             None => x_c.extend_from_slice(&self.pin_rest),
         }
-        let t1 = Instant::now();
-        let vertices: Vec<DVec3>;
-        let corners: Vec<DVec3>;
-        let rest = match layer {
-            None => None,
-            Some((incoming, mode)) => {
-                vertices = incoming.iter().map(|p| p.as_dvec3()).collect();
-                corners = match mode {
-                    RestMode::Projection => self.corner_rest.clone(),
-                    RestMode::Preceding => self
-                        .corner_anchors
-                        .iter()
-                        .map(|a| a.at(incoming).unwrap_or(DVec3::NAN))
-                        .collect(),
-                };
-                Some(RestPose {
-                    corners: &corners,
-                    vertices: &vertices,
-                })
-            }
+        Ok((f_c, x_c))
+    }
+
+    /// The rest corners and vertices of a frame layered on the (welded) `incoming` mesh: the
+    /// bound corners under `projection`, the corners carried onto it under `preceding`.
+    fn layer_rest(&self, incoming: &[Vec3], mode: RestMode) -> (Vec<DVec3>, Vec<DVec3>) {
+        let corners = match mode {
+            RestMode::Projection => self.corner_rest.clone(),
+            RestMode::Preceding => self.corner_anchors.iter().map(|a| a.on(incoming)).collect(),
         };
-        self.solver
-            .deform(&f_c, &x_c, rest, ws)
-            .map_err(ProfileError::Solve)?;
-        let positions = ws.positions();
+        (corners, incoming.iter().map(|p| p.as_dvec3()).collect())
+    }
+
+    /// Writes the solved (welded) positions into `out`, one per vertex of the mesh as given.
+    fn write_output(
+        &self,
+        positions: &[DVec3],
+        given: Option<&[Vec3]>,
+        out: &mut [Vec3],
+    ) -> Result<(), ProfileError> {
         if positions.len() != self.num_welded {
             return Err(ProfileError::InputLength {
                 what: "solver positions",
@@ -730,15 +704,11 @@ impl ProfileDeformer {
         match &self.weld {
             Some(w) => {
                 let welded: Vec<Vec3> = positions.iter().map(|p| p.as_vec3()).collect();
-                w.scatter(&welded, out);
-                // What the deformer leaves alone (held or pinned) keeps each copy's own incoming
-                // position, not the mean the weld solved with.
-                if let Some(incoming) = given {
-                    for ((o, p), &v) in out.iter_mut().zip(incoming).zip(&w.of_input) {
-                        if self.untouched(v as usize) {
-                            *o = *p;
-                        }
+                match given {
+                    Some(incoming) => {
+                        w.scatter_keeping(&welded, incoming, |v| self.untouched(v as usize), out)
                     }
+                    None => w.scatter(&welded, out),
                 }
             }
             None => {
@@ -747,37 +717,22 @@ impl ProfileDeformer {
                 }
             }
         }
-        Ok(FrameReport {
-            constraints: t1 - t0,
-            solve: ws.stats(),
-            total: t0.elapsed(),
-        })
+        Ok(())
     }
 }
 
 /// The fan triangle each sample projected into, with its bind-time geometric normal.
-fn sample_triangles(
-    samples: &[SampleBinding],
-    surface: &Surface,
-) -> Result<(Vec<Anchor>, Vec<DVec3>), SurfaceError> {
+fn sample_triangles(samples: &[ProjectedSample], surface: &Surface) -> (Vec<Anchor>, Vec<DVec3>) {
     let mut anchors = Vec::with_capacity(samples.len());
     let mut normals = Vec::with_capacity(samples.len());
     for b in samples {
-        let vertices =
-            surface
-                .triangles()
-                .get(b.triangle)
-                .copied()
-                .ok_or(SurfaceError::FaceOutOfRange {
-                    face: b.triangle,
-                    faces: surface.triangles().len(),
-                })?;
+        // The cut projected every sample onto this surface, so its triangle is one of its own.
         let anchor = Anchor {
-            vertices,
+            vertices: surface.triangles()[b.triangle],
             weights: b.barycentric,
         };
-        normals.push(anchor.normal(surface.points()).unwrap_or(DVec3::ZERO));
+        normals.push(anchor.triangle_normal(surface.points()));
         anchors.push(anchor);
     }
-    Ok((anchors, normals))
+    (anchors, normals)
 }

@@ -297,13 +297,7 @@ fn segments(
         let count = cs.segment_count();
         let mut segs = Vec::with_capacity(count);
         for j in 0..count {
-            let (Some(a), Some(b)) = (pts.get(j), pts.get((j + 1) % n)) else {
-                return Err(FrameError::TooFewSamples {
-                    curve: c,
-                    samples: n,
-                });
-            };
-            let d = *b - *a;
+            let d = pts[(j + 1) % n] - pts[j];
             let l = d.length();
             if !(l > 0.0 && l.is_finite()) {
                 return Err(FrameError::ZeroLengthSegment {
@@ -343,28 +337,24 @@ fn intersection_frames(
             if end != CurveEnd::Intersection(i) {
                 return Err(bad(sp.curve));
             }
-            let cs = sampling.curves.get(sp.curve).ok_or(bad(sp.curve))?;
-            let cseg = segs.get(sp.curve).ok_or(bad(sp.curve))?;
+            // The sampling has as many curves as the topology, each with a segment at least
+            // and its samples among `positions` ([`segments`] checked).
+            let cs = &sampling.curves[sp.curve];
+            let cseg = &segs[sp.curve];
             let (tangent, length, sample) = if sp.at_end {
-                let &(t, l) = cseg.last().ok_or(bad(sp.curve))?;
-                (-t, l, cs.range().end.saturating_sub(1))
+                let (t, l) = cseg[cseg.len() - 1];
+                (-t, l, cs.range().end - 1)
             } else {
-                let &(t, l) = cseg.first().ok_or(bad(sp.curve))?;
+                let (t, l) = cseg[0];
                 (t, l, cs.first)
             };
-            let p = positions.get(sample).copied().ok_or(bad(sp.curve))?;
-            spokes.push((tangent, length, p));
+            spokes.push((tangent, length, positions[sample]));
         }
         let k = spokes.len();
         if k == 0 {
             continue;
         }
-        let at = |j: usize| {
-            spokes
-                .get(j % k)
-                .copied()
-                .unwrap_or((DVec3::X, 0.0, DVec3::ZERO))
-        };
+        let at = |j: usize| spokes[j % k];
         let mut surface = None;
         let mut surface_normal = || -> Result<DVec3, FrameError> {
             if let Some(n) = surface {
@@ -393,7 +383,7 @@ fn intersection_frames(
                 *c = -*c;
             }
         }
-        let corner = |j: usize| corners.get(j % k).copied().unwrap_or(DVec3::ZERO);
+        let corner = |j: usize| corners[j % k];
         let mut normals = Vec::with_capacity(k);
         for j in 0..k {
             let c = corner(j);
@@ -413,19 +403,15 @@ fn intersection_frames(
         for (j, sp) in x.spokes.iter().enumerate() {
             let (prev, next) = ((j + k - 1) % k, (j + 1) % k);
             let l = at(j).1;
-            let normal = |j: usize| normals.get(j).copied().unwrap_or(DVec3::ZERO);
             let left = SideFrame {
-                normal: normal(j),
+                normal: normals[j],
                 width: l + corner(j).length() * (at(next).1 - l),
             };
             let right = SideFrame {
-                normal: normal(prev),
+                normal: normals[prev],
                 width: l + corner(prev).length() * (at(prev).1 - l),
             };
-            let slot = ends
-                .get_mut(sp.curve)
-                .and_then(|e| e.get_mut(usize::from(sp.at_end)))
-                .ok_or(bad(sp.curve))?;
+            let slot = &mut ends[sp.curve][usize::from(sp.at_end)];
             if slot.is_some() {
                 return Err(bad(sp.curve));
             }
@@ -478,7 +464,7 @@ fn build(
         .zip(&segs)
         .enumerate()
     {
-        let [start, end] = ends.get(c).copied().unwrap_or([None, None]);
+        let [start, end] = ends[c];
         for (at_end, kind, frame) in [(false, curve.start, start), (true, curve.end, end)] {
             if matches!(kind, CurveEnd::Intersection(_)) && frame.is_none() {
                 return Err(FrameError::MissingSpoke { curve: c, at_end });
@@ -489,7 +475,7 @@ fn build(
         let mut sides: [Vec<SideFrame>; 2] = [Vec::new(), Vec::new()];
         let mut torsion = [0.0; 2];
         if isolated {
-            let n0 = normal_at(positions.get(cs.first).copied().unwrap_or(DVec3::NAN))
+            let n0 = normal_at(positions[cs.first])
                 .filter(|n| n.is_finite())
                 .ok_or(FrameError::NoNormal {
                     curve: c,
@@ -504,22 +490,20 @@ fn build(
             sides = [side.clone(), side];
         } else {
             for (s, out) in sides.iter_mut().enumerate() {
-                let a = start.and_then(|e| e.get(s).copied());
-                let b = end.and_then(|e| e.get(s).copied());
+                let a = start.map(|e| e[s]);
+                let b = end.map(|e| e[s]);
                 let reference_twist = match reference {
                     None => None,
                     Some(r) => Some(
                         r.curves
                             .get(c)
-                            .and_then(|f| f.torsion.get(s).copied())
+                            .map(|f| f.torsion[s])
                             .ok_or(FrameError::Mismatch { curve: c })?,
                     ),
                 };
                 let (frames, theta) = side_frames(c, seg, &tangents, a, b, reference_twist)?;
                 *out = frames;
-                if let Some(t) = torsion.get_mut(s) {
-                    *t = theta;
-                }
+                torsion[s] = theta;
             }
         }
         let [left, right] = sides;
@@ -560,7 +544,7 @@ fn transported(
     let mut out = vec![DVec3::ZERO; k];
     let mut previous: Option<(DVec3, DVec3)> = None;
     for j in order {
-        let t = tangents.get(j).copied().unwrap_or(DVec3::X);
+        let t = tangents[j];
         let n = match previous {
             None => perpendicular(n0, t),
             Some((pt, pn)) => {
@@ -571,9 +555,7 @@ fn transported(
             }
         }
         .ok_or(FrameError::DegenerateNormal { curve, segment: j })?;
-        if let Some(slot) = out.get_mut(j) {
-            *slot = n;
-        }
+        out[j] = n;
         previous = Some((t, n));
     }
     Ok(out)
@@ -607,13 +589,14 @@ fn side_frames(
         )),
         (Some(a), Some(b)) => {
             let mut normals = transported(curve, a.normal, tangents, false)?;
-            let last = k.saturating_sub(1);
-            let t_k = tangents.get(last).copied().unwrap_or(DVec3::X);
+            // Every curve has a segment ([`segments`]).
+            let last = k - 1;
+            let t_k = tangents[last];
             let n_k = perpendicular(b.normal, t_k).ok_or(FrameError::DegenerateNormal {
                 curve,
                 segment: last,
             })?;
-            let arrived = normals.get(last).copied().unwrap_or(n_k);
+            let arrived = normals[last];
             let principal = arrived.dot(n_k.cross(t_k)).atan2(arrived.dot(n_k));
             let theta = match reference_twist {
                 Some(r) => r + wrap_angle(principal - r),
@@ -626,18 +609,15 @@ fn side_frames(
                 mids.push(s + 0.5 * l);
                 s += l;
             }
-            let (s0, s1) = (
-                mids.first().copied().unwrap_or(0.0),
-                mids.last().copied().unwrap_or(0.0),
-            );
+            let (s0, s1) = (mids[0], mids[last]);
             let mut out = Vec::with_capacity(k);
             for (j, n) in normals.iter_mut().enumerate() {
                 let alpha = if s1 > s0 {
-                    (mids.get(j).copied().unwrap_or(s0) - s0) / (s1 - s0)
+                    (mids[j] - s0) / (s1 - s0)
                 } else {
                     0.5
                 };
-                let t = tangents.get(j).copied().unwrap_or(t_k);
+                let t = tangents[j];
                 *n = rotate(*n, t, alpha * theta);
                 out.push(SideFrame {
                     normal: *n,
@@ -777,7 +757,7 @@ pub fn remap_to_samples(curves: &[CurveGradients]) -> SampleGradients {
             if k == 0 {
                 continue;
             }
-            let at = |j: usize| per_segment.get(j).copied().unwrap_or(DMat3::IDENTITY);
+            let at = |j: usize| per_segment[j];
             if g.closed {
                 for j in 0..k {
                     dst.push((at((j + k - 1) % k) + at(j)) * 0.5);

@@ -118,11 +118,7 @@ impl PolygonLaplacian {
     /// L\[i\]\[j\], or `None` outside the polygon.
     pub fn entry(&self, i: usize, j: usize) -> Option<f64> {
         let n = self.len();
-        if i < n && j < n {
-            self.matrix.get(i * n + j).copied()
-        } else {
-            None
-        }
+        (i < n && j < n).then(|| self.matrix[i * n + j])
     }
 
     /// G u for one value per corner; `None` when the lengths differ.
@@ -266,30 +262,9 @@ pub fn edge_laplacian(n: usize, lambda: f64) -> Vec<f64> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use curvenet_testkit::Rng;
     use faer::{Mat, Side};
     use glam::{DMat3, DQuat};
-
-    /// A small deterministic generator, so the tests need no extra dependency.
-    pub(crate) struct Lcg(pub u64);
-
-    impl Lcg {
-        pub(crate) fn next_f64(&mut self) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (self.0 >> 11) as f64 / (1u64 << 53) as f64
-        }
-
-        /// Uniform in [−1, 1).
-        pub(crate) fn signed(&mut self) -> f64 {
-            2.0 * self.next_f64() - 1.0
-        }
-
-        pub(crate) fn vec3(&mut self) -> DVec3 {
-            DVec3::new(self.signed(), self.signed(), self.signed())
-        }
-    }
 
     /// A planar patch of the unit square mixing triangles, quads, pentagons and hexagons
     /// (convex and not): an m × m grid with jittered interior vertices, extra vertices pushed off
@@ -302,7 +277,7 @@ pub(crate) mod tests {
     }
 
     pub(crate) fn mixed_planar_patch(m: usize, seed: u64) -> PlanarPatch {
-        let mut rng = Lcg(seed);
+        let mut rng = Rng::lcg(seed);
         let h = 1.0 / m as f64;
         let grid = |i: usize, j: usize| (j * (m + 1) + i) as u32;
         let mut points = Vec::new();
@@ -313,7 +288,7 @@ pub(crate) mod tests {
                 let jitter = if on_boundary {
                     DVec3::ZERO
                 } else {
-                    DVec3::new(rng.signed(), rng.signed(), 0.0) * 0.1 * h
+                    DVec3::new(rng.range_f64(-1.0, 1.0), rng.range_f64(-1.0, 1.0), 0.0) * 0.1 * h
                 };
                 points.push(DVec3::new(i as f64 * h, j as f64 * h, 0.0) + jitter);
                 boundary.push(on_boundary);
@@ -396,11 +371,11 @@ pub(crate) mod tests {
     /// zero-length edge.
     fn samples() -> Vec<(&'static str, Vec<DVec3>)> {
         let v = |x: f64, y: f64, z: f64| DVec3::new(x, y, z);
-        let mut rng = Lcg(7);
+        let mut rng = Rng::lcg(7);
         let hexagon: Vec<DVec3> = (0..6)
             .map(|k| {
                 let t = k as f64 * std::f64::consts::TAU / 6.0;
-                v(t.cos(), t.sin(), 0.3 * rng.signed())
+                v(t.cos(), t.sin(), 0.3 * rng.range_f64(-1.0, 1.0))
             })
             .collect();
         vec![
@@ -457,13 +432,14 @@ pub(crate) mod tests {
     /// non-planar, uneven n-gons.
     #[test]
     fn the_expanded_product_equals_the_definition() {
-        let mut rng = Lcg(0x5eed);
+        let mut rng = Rng::lcg(0x5eed);
         for n in 3..=12 {
             let corners: Vec<DVec3> = (0..n)
                 .map(|i| {
-                    let a = std::f64::consts::TAU * (i as f64 + 0.3 * rng.signed()) / n as f64;
-                    let r = 1.0 + 0.2 * rng.signed();
-                    DVec3::new(r * a.cos(), r * a.sin(), 0.3 * rng.signed())
+                    let a = std::f64::consts::TAU * (i as f64 + 0.3 * rng.range_f64(-1.0, 1.0))
+                        / n as f64;
+                    let r = 1.0 + 0.2 * rng.range_f64(-1.0, 1.0);
+                    DVec3::new(r * a.cos(), r * a.sin(), 0.3 * rng.range_f64(-1.0, 1.0))
                 })
                 .collect();
             let lambda = 0.7;
@@ -534,18 +510,18 @@ pub(crate) mod tests {
             );
         }
         // Random quadratic forms on random non-planar polygons.
-        let mut rng = Lcg(11);
+        let mut rng = Rng::lcg(11);
         for n in 3..10 {
             let x: Vec<DVec3> = (0..n)
                 .map(|k| {
                     let t = k as f64 * std::f64::consts::TAU / n as f64;
-                    DVec3::new(t.cos(), t.sin(), 0.0) + 0.3 * rng.vec3()
+                    DVec3::new(t.cos(), t.sin(), 0.0) + 0.3 * rng.dvec3(-1.0, 1.0)
                 })
                 .collect();
             let lf = PolygonLaplacian::new(&x, DEFAULT_LAMBDA).unwrap();
             let scale = max_abs(lf.matrix());
             for _ in 0..50 {
-                let u: Vec<f64> = (0..n).map(|_| rng.signed()).collect();
+                let u: Vec<f64> = (0..n).map(|_| rng.range_f64(-1.0, 1.0)).collect();
                 let lu = lf.apply(&u).unwrap();
                 let q: f64 = u.iter().zip(&lu).map(|(a, b)| a * b).sum();
                 assert!(q >= -1e-12 * scale * n as f64, "uᵀLu = {q}");
@@ -555,9 +531,13 @@ pub(crate) mod tests {
 
     #[test]
     fn equals_the_cotangent_laplacian_on_triangles() {
-        let mut rng = Lcg(3);
+        let mut rng = Rng::lcg(3);
         for _ in 0..20 {
-            let x = [rng.vec3(), rng.vec3(), rng.vec3()];
+            let x = [
+                rng.dvec3(-1.0, 1.0),
+                rng.dvec3(-1.0, 1.0),
+                rng.dvec3(-1.0, 1.0),
+            ];
             for lambda in [DEFAULT_LAMBDA, 0.1, 10.0] {
                 let lf = PolygonLaplacian::new(&x, lambda).unwrap();
                 let scale = max_abs(lf.matrix());
@@ -586,12 +566,12 @@ pub(crate) mod tests {
 
     #[test]
     fn gradient_is_exact_for_linear_functions() {
-        let mut rng = Lcg(5);
+        let mut rng = Rng::lcg(5);
         for (name, x) in samples() {
             let lf = PolygonLaplacian::new(&x, DEFAULT_LAMBDA).unwrap();
             let n = lf.normal();
             for _ in 0..5 {
-                let c = rng.vec3();
+                let c = rng.dvec3(-1.0, 1.0);
                 let values: Vec<f64> = x.iter().map(|p| c.dot(*p) + 0.7).collect();
                 let g = lf.apply_gradient(&values).unwrap();
                 // Always the tangential part, planar or not (G X = I − nnᵀ holds for any polygon)…
@@ -631,9 +611,9 @@ pub(crate) mod tests {
         let l = assemble(&points, &patch.faces);
         let n = points.len();
         let scale = max_abs(&l);
-        let mut rng = Lcg(9);
+        let mut rng = Rng::lcg(9);
         for _ in 0..5 {
-            let c = rng.vec3();
+            let c = rng.dvec3(-1.0, 1.0);
             let f: Vec<f64> = points.iter().map(|p| c.dot(*p) - 1.5).collect();
             for v in 0..n {
                 let lf: f64 = (0..n).map(|w| l[v * n + w] * f[w]).sum();
@@ -649,13 +629,13 @@ pub(crate) mod tests {
 
     #[test]
     fn scale_and_rigid_motion() {
-        let mut rng = Lcg(13);
+        let mut rng = Rng::lcg(13);
         for (name, x) in samples() {
             let lf = PolygonLaplacian::new(&x, DEFAULT_LAMBDA).unwrap();
             let scale = max_abs(lf.matrix());
             for s in [1e-3, 0.5, 7.0, 1e4] {
-                let rot = DMat3::from_quat(DQuat::from_scaled_axis(rng.vec3()));
-                let t = rng.vec3() * 10.0;
+                let rot = DMat3::from_quat(DQuat::from_scaled_axis(rng.dvec3(-1.0, 1.0)));
+                let t = rng.dvec3(-1.0, 1.0) * 10.0;
                 let y: Vec<DVec3> = x.iter().map(|p| s * (rot * *p) + t).collect();
                 let ly = PolygonLaplacian::new(&y, DEFAULT_LAMBDA).unwrap();
                 // L is dimensionless: unchanged under scale and rigid motion.

@@ -8,7 +8,7 @@
 //! * [`sampling`]: samples per spline and arc-length resampling, fixed in the projection pose.
 //! * [`frames`]: per-segment, per-side scaled frames and deformation gradients (the hinge).
 //! * [`cut`]: the cut-cell binding — the mesh cut along the samples into the solver's cut mesh,
-//!   and each sample's closest-point binding to the surface.
+//!   and each sample's closest-point projection onto the surface ([`cut::Cut`]).
 //! * [`laplacian`]: the de Goes–Butts–Desbrun polygon Laplacian per face.
 //! * [`solve`]: assembling K = VᵀLV, factoring it once, and the harmonic and Poisson steps.
 //! * [`deformer`]: the per-frame pipeline — bind in the projection pose, then posed samples →
@@ -26,3 +26,4 @@ pub mod frames;
 pub mod laplacian;
 pub mod sampling;
 pub mod solve;
+mod union_find;

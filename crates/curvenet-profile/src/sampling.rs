@@ -21,7 +21,7 @@
 //! same knot — closed or a loop on one intersection — is given at least three segments so that no
 //! segment doubles back on the one before it.
 
-use crate::analysis::{polygon_length, spline_bezier, Topology};
+use crate::analysis::{checked_spline, polygon_length, SplineFault, Topology};
 use curvenet_model::Curvenet;
 use glam::{DVec3, Vec3};
 use std::ops::Range;
@@ -196,9 +196,7 @@ pub fn sample(
             .sum();
         let mut i = 0;
         while total < 3 {
-            let Some(u) = curve.splines.get(i % curve.splines.len()) else {
-                break;
-            };
+            let u = curve.splines[i % curve.splines.len()];
             if let Some(n) = segments_per_spline.get_mut(u.spline) {
                 *n += 1;
             }
@@ -209,7 +207,7 @@ pub fn sample(
 
     let mut params: Vec<Vec<f64>> = Vec::with_capacity(beziers.len());
     for (s, b) in beziers.iter().enumerate() {
-        let n = segments_per_spline.get(s).copied().unwrap_or(1);
+        let n = segments_per_spline[s];
         params.push(
             arc_length_parameters(b, n).ok_or(SamplingError::ZeroLengthSpline { spline: s })?,
         );
@@ -271,22 +269,18 @@ pub fn sample(
     })
 }
 
-/// Every spline's Bézier over `points`, checked.
+/// Every spline's Bézier over `points`, checked ([`checked_spline`]).
 fn checked_beziers(curvenet: &Curvenet, points: &[Vec3]) -> Result<Vec<[DVec3; 4]>, SamplingError> {
     (0..curvenet.splines.len())
         .map(|s| {
-            let b = spline_bezier(curvenet, points, s)
-                .ok_or(SamplingError::MissingSpline { spline: s })?;
-            if let Some(slot) = b.iter().position(|p| !p.is_finite()) {
-                let point = curvenet
-                    .splines
-                    .get(s)
-                    .and_then(|ids| ids.get(slot))
-                    .copied()
-                    .unwrap_or(u32::MAX);
-                return Err(SamplingError::NonFinitePoint { spline: s, point });
-            }
-            Ok(b)
+            checked_spline(curvenet, points, s).map_err(|fault| match fault {
+                SplineFault::Missing | SplineFault::OutOfRange { .. } => {
+                    SamplingError::MissingSpline { spline: s }
+                }
+                SplineFault::NonFinite { point } => {
+                    SamplingError::NonFinitePoint { spline: s, point }
+                }
+            })
         })
         .collect()
 }
@@ -346,10 +340,7 @@ fn arc_length_parameters(b: &[DVec3; 4], n: usize) -> Option<Vec<f64>> {
             .partition_point(|&s| s <= target)
             .saturating_sub(1)
             .min(m - 1);
-        let (lo_s, hi_s) = (
-            cumulative.get(j).copied().unwrap_or(0.0),
-            cumulative.get(j + 1).copied().unwrap_or(total),
-        );
+        let (lo_s, hi_s) = (cumulative[j], cumulative[j + 1]);
         let (mut lo, mut hi) = (j as f64 * step, (j + 1) as f64 * step);
         let start = lo;
         let mut t = if hi_s > lo_s {

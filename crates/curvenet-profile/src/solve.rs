@@ -43,13 +43,13 @@
 //!
 //! With f_c ≡ M and x_c = M x̆_c + t, f_v ≡ M and x_v = M x̆_v + t solve both steps exactly on any
 //! mesh (planar or not) because L_h kills constants and C x̆_c + δ reproduces the rest corners.
-//! The tests hold the solver to that. Under a [`RestPose`] the offsets are measured again on the
+//! The tests hold the solver to that. Under a [`RestGeometry`] the offsets are measured again on the
 //! frame's rest corners, each constraint's rest target read at a corner sitting exactly on it (a
 //! sample corner: a = b, t = 0, no offset); a corner whose constraints no such corner reads keeps
 //! its projection-pose offset.
 //!
 //! **Projection vs rest.** L_h and K come from the corner positions given at build time (the
-//! projection pose). [`ProfileSolver::poisson`] takes an optional [`RestPose`] with the current
+//! projection pose). [`ProfileSolver::poisson`] takes an optional [`RestGeometry`] with the current
 //! rest corners and vertices (the skinned surface) for the rest polygons and held vertices; the
 //! factorisation is reused.
 //!
@@ -58,24 +58,19 @@
 //! [`ProfileSolver::degenerate_faces`]. They keep every exactness property above, since those
 //! need only symmetry and constants in the kernel.
 
+mod build;
 mod kernel;
 mod mesh;
 mod sparse;
+mod workspace;
 
 pub use mesh::{Corner, CornerSource, CutMesh};
+pub use workspace::{FrameStats, FrameWorkspace};
 
 use crate::laplacian::{self, LaplacianError};
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::cholesky::llt::factor::{LltError, LltRegularization};
-use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, CholeskySymbolicParams, SymmetricOrdering,
-};
-use faer::sparse::linalg::{SupernodalThreshold, SymbolicSupernodalParams};
-use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
-use faer::{Par, Side};
+use faer::sparse::{SparseColMat, SparseColMatRef};
 use glam::{DMat3, DVec3};
-use kernel::{Lane, Layout};
-use sparse::sparse;
+use kernel::Layout;
 use std::time::{Duration, Instant};
 
 /// Why a cut mesh could not be bound or a frame could not be solved.
@@ -179,22 +174,9 @@ pub struct BuildStats {
     pub factor_nnz: usize,
 }
 
-/// Timings of the last frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct FrameStats {
-    /// The harmonic step: right-hand sides, the solve with 9 columns, face and vertex gradients.
-    pub harmonic: Duration,
-    /// Of which the triangular solves.
-    pub harmonic_solve: Duration,
-    /// The Poisson step: rest polygons, right-hand sides, the solve with 3 columns, positions.
-    pub poisson: Duration,
-    /// Of which the triangular solves.
-    pub poisson_solve: Duration,
-}
-
 /// The rest pose of a frame when it differs from the projection pose the solver was built in.
 #[derive(Clone, Copy, Debug)]
-pub struct RestPose<'a> {
+pub struct RestGeometry<'a> {
     /// One position per corner, in [`CutMesh::corners`] order.
     pub corners: &'a [DVec3],
     /// One position per input-mesh vertex (held vertices take these).
@@ -265,42 +247,6 @@ struct Factor {
     layout: Layout,
 }
 
-/// Minimal union–find over vertices, to find the components no constraint reaches.
-struct Components {
-    parent: Vec<usize>,
-}
-
-impl Components {
-    fn new(n: usize) -> Components {
-        Components {
-            parent: (0..n).collect(),
-        }
-    }
-
-    fn find(&mut self, mut v: usize) -> usize {
-        while let Some(&p) = self.parent.get(v) {
-            if p == v {
-                break;
-            }
-            let gp = self.parent.get(p).copied().unwrap_or(p);
-            if let Some(slot) = self.parent.get_mut(v) {
-                *slot = gp;
-            }
-            v = gp;
-        }
-        v
-    }
-
-    fn union(&mut self, a: usize, b: usize) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra != rb {
-            if let Some(slot) = self.parent.get_mut(ra) {
-                *slot = rb;
-            }
-        }
-    }
-}
-
 impl ProfileSolver {
     /// Binds a cut mesh: validates it, assembles L_h, K and B, finds held vertices and factors K.
     pub fn new(mesh: &CutMesh, options: &SolveOptions) -> Result<ProfileSolver, SolveError> {
@@ -310,279 +256,40 @@ impl ProfileSolver {
         }
         mesh.validate()?;
         let t0 = Instant::now();
-        let n_v = mesh.vertex_rest.len();
-        let n_c = mesh.num_constraints;
-        let n_faces = mesh.num_faces();
-
-        // Which vertices are unknowns: those with a vertex corner, in a component that some
-        // constrained corner touches. The validation above makes every index below in range.
-        let mut comps = Components::new(n_v);
-        let mut has_vertex_corner = vec![false; n_v];
-        let mut on_curve = vec![false; n_v];
-        for w in mesh.face_starts.windows(2) {
-            let face = &mesh.corners[w[0]..w[1]];
-            let mut first = None;
-            for c in face {
-                match c.source {
-                    CornerSource::Vertex(v) => {
-                        let v = v as usize;
-                        has_vertex_corner[v] = true;
-                        match first {
-                            None => first = Some(v),
-                            Some(f) => comps.union(f, v),
-                        }
-                    }
-                    CornerSource::Constraint { .. } => {
-                        if let Some(v) = c.on_vertex {
-                            on_curve[v as usize] = true;
-                        }
-                    }
-                }
-            }
-        }
-        if let Some(vertex) = (0..n_v).find(|&v| has_vertex_corner[v] && on_curve[v]) {
-            return Err(SolveError::MixedVertex { vertex });
-        }
-        let mut constrained_root = vec![false; n_v];
-        for w in mesh.face_starts.windows(2) {
-            let face = &mesh.corners[w[0]..w[1]];
-            let constrained = face
-                .iter()
-                .any(|c| matches!(c.source, CornerSource::Constraint { .. }));
-            let vertex = face.iter().find_map(|c| match c.source {
-                CornerSource::Vertex(v) => Some(v as usize),
-                CornerSource::Constraint { .. } => None,
-            });
-            if let (true, Some(v)) = (constrained, vertex) {
-                let r = comps.find(v);
-                constrained_root[r] = true;
-            }
-        }
-        let mut roles = vec![VertexRole::Held; n_v];
-        let mut unknown_vertices = Vec::new();
-        let mut held = Vec::new();
-        for v in 0..n_v {
-            if has_vertex_corner[v] && constrained_root[comps.find(v)] {
-                roles[v] = VertexRole::Unknown(unknown_vertices.len());
-                unknown_vertices.push(v as u32);
-            } else if on_curve[v] {
-                roles[v] = VertexRole::Curve;
-            } else {
-                held.push(v as u32);
-            }
-        }
-        let n_u = unknown_vertices.len();
-
-        let sources: Vec<Source> = mesh
-            .corners
-            .iter()
-            .map(|c| match c.source {
-                CornerSource::Vertex(v) => match roles[v as usize] {
-                    VertexRole::Unknown(u) => Source::Unknown(u),
-                    _ => Source::Held,
-                },
-                CornerSource::Constraint { a, b, t } => Source::Constraint {
-                    a: a as usize,
-                    b: b as usize,
-                    t,
-                },
-            })
-            .collect();
-
-        let mut offsets = Vec::new();
-        let mut offset_of = vec![usize::MAX; mesh.corners.len()];
-        let mut representative = vec![usize::MAX; n_c];
-        for (face, w) in mesh.face_starts.windows(2).enumerate() {
-            for (local, c) in mesh.corners[w[0]..w[1]].iter().enumerate() {
-                if let CornerSource::Constraint { a, b, t } = c.source {
-                    let at_sample = a == b && t == 0.0 && c.offset == DVec3::ZERO;
-                    if at_sample {
-                        let slot = &mut representative[a as usize];
-                        if *slot == usize::MAX {
-                            *slot = w[0] + local;
-                        }
-                    } else {
-                        offset_of[w[0] + local] = offsets.len();
-                        offsets.push(OffsetCorner {
-                            corner: w[0] + local,
-                            face,
-                            local,
-                            a: a as usize,
-                            b: b as usize,
-                            t,
-                            offset: c.offset,
-                        });
-                    }
-                }
-            }
-        }
-
-        let mut curve_starts = vec![0usize; n_v + 1];
-        for c in &mesh.corners {
-            if let (CornerSource::Constraint { .. }, Some(v)) = (c.source, c.on_vertex) {
-                curve_starts[v as usize + 1] += 1;
-            }
-        }
-        for v in 0..n_v {
-            curve_starts[v + 1] += curve_starts[v];
-        }
-        let mut fill = curve_starts.clone();
-        let mut curve_corners = vec![0usize; curve_starts[n_v]];
-        for (h, c) in mesh.corners.iter().enumerate() {
-            if let (CornerSource::Constraint { .. }, Some(v)) = (c.source, c.on_vertex) {
-                let slot = &mut fill[v as usize];
-                curve_corners[*slot] = h;
-                *slot += 1;
-            }
-        }
-
-        // Per-face Laplacians, K and B.
-        let mut lap_starts = Vec::with_capacity(n_faces + 1);
-        lap_starts.push(0);
-        // Sized up front: growing these by doubling copied and page-faulted tens of megabytes on
-        // a 94k-vertex mesh, a good part of the assembly time.
-        let lap_len: usize = mesh
-            .face_starts
-            .windows(2)
-            .map(|w| (w[1] - w[0]).pow(2))
-            .sum();
-        let mut lap = Vec::with_capacity(lap_len);
-        let mut face_has_unknown = Vec::with_capacity(n_faces);
-        let mut rest_moments = Vec::with_capacity(mesh.corners.len());
-        let mut degenerate_faces = Vec::new();
-        let mut k_triplets = Vec::with_capacity(lap_len);
-        let mut b_triplets = Vec::new();
-        let mut lf = Vec::new();
-        let mut grad = Vec::new();
-        let mut x = Vec::new();
-        for (face, w) in mesh.face_starts.windows(2).enumerate() {
-            let corners = &mesh.corners[w[0]..w[1]];
-            let srcs = &sources[w[0]..w[1]];
-            let n = corners.len();
-            x.clear();
-            x.extend(corners.iter().map(|c| c.rest));
-            match laplacian::polygon_laplacian_into(&x, lambda, &mut lf, &mut grad) {
-                Ok(_) => {}
-                Err(LaplacianError::Degenerate { .. }) => {
-                    lf = laplacian::edge_laplacian(n, lambda);
-                    degenerate_faces.push(face);
-                }
-                Err(source) => return Err(SolveError::Laplacian { face, source }),
-            }
-            let mut any_unknown = false;
-            for (i, si) in srcs.iter().enumerate() {
-                let Source::Unknown(ui) = *si else { continue };
-                any_unknown = true;
-                for (k, sk) in srcs.iter().enumerate() {
-                    let l = lf[i * n + k];
-                    match *sk {
-                        Source::Unknown(uk) => k_triplets.push(Triplet::new(ui, uk, l)),
-                        Source::Held => {}
-                        Source::Constraint { a, b, t } => {
-                            b_triplets.push(Triplet::new(ui, a, l * (1.0 - t)));
-                            b_triplets.push(Triplet::new(ui, b, l * t));
-                        }
-                    }
-                }
-            }
-            face_has_unknown.push(any_unknown);
-            let centre = laplacian::centroid(&x);
-            for (i, si) in srcs.iter().enumerate() {
-                rest_moments.push(match si {
-                    Source::Unknown(_) => rest_moment(&lf, i, &x, centre),
-                    _ => DVec3::ZERO,
-                });
-            }
-            lap.extend_from_slice(&lf);
-            lap_starts.push(lap.len());
-        }
-        let k = sparse(n_u, n_u, &k_triplets)?;
-        let b = sparse(n_u, n_c, &b_triplets)?;
-        drop(k_triplets);
-        drop(b_triplets);
-        let assembly = t0.elapsed();
-
+        let roles = build::vertex_roles(mesh)?;
+        let sources = build::corner_sources(mesh, &roles.roles);
+        let offsets = build::offset_corners(mesh);
+        let (curve_starts, curve_corners) = build::curve_corners(mesh);
+        let n_u = roles.unknown_vertices.len();
+        let assembly = build::assemble(mesh, &sources, lambda, n_u)?;
         let mut stats = BuildStats {
-            assembly,
-            k_nnz: k.compute_nnz(),
+            assembly: t0.elapsed(),
+            k_nnz: assembly.k.compute_nnz(),
             ..BuildStats::default()
         };
-        let factor = if n_u == 0 {
-            None
-        } else {
-            let t1 = Instant::now();
-            // Always supernodal, since the solve kernel reads that layout, and without relaxed
-            // supernodes: merging them stores explicit zeros, which helps dense block kernels
-            // but is pure extra traffic for the entry-by-entry solve.
-            let params = CholeskySymbolicParams {
-                supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
-                supernodal_params: SymbolicSupernodalParams { relax: None },
-                ..CholeskySymbolicParams::default()
-            };
-            let symbolic = factorize_symbolic_cholesky(
-                k.symbolic(),
-                Side::Lower,
-                SymmetricOrdering::Amd,
-                params,
-            )
-            .map_err(|e| SolveError::Faer(format!("{e:?}")))?;
-            stats.symbolic = t1.elapsed();
-            let t2 = Instant::now();
-            let mut values = Vec::new();
-            values
-                .try_reserve_exact(symbolic.len_val())
-                .map_err(|_| SolveError::Faer("out of memory for the factor".into()))?;
-            values.resize(symbolic.len_val(), 0.0);
-            let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
-            let mut mem = MemBuffer::try_new(req)
-                .map_err(|_| SolveError::Faer("out of memory for the factorisation".into()))?;
-            symbolic
-                .factorize_numeric_llt(
-                    &mut values,
-                    k.as_ref(),
-                    Side::Lower,
-                    LltRegularization::default(),
-                    Par::Seq,
-                    MemStack::new(&mut mem),
-                    Default::default(),
-                )
-                .map_err(|e| match e {
-                    LltError::NonPositivePivot { index } => {
-                        SolveError::NotPositiveDefinite { pivot: index }
-                    }
-                })?;
-            stats.numeric = t2.elapsed();
-            stats.factor_nnz = values.len();
-            let layout = Layout::new(&symbolic, &values).ok_or_else(|| {
-                SolveError::Faer(
-                    "the Cholesky factor is not in the expected supernodal layout".into(),
-                )
-            })?;
-            Some(Factor { values, layout })
-        };
-
+        let factor = build::factor(&assembly.k, &mut stats)?;
         Ok(ProfileSolver {
-            num_vertices: n_v,
-            num_constraints: n_c,
+            num_vertices: mesh.vertex_rest.len(),
+            num_constraints: mesh.num_constraints,
             face_starts: mesh.face_starts.clone(),
             sources,
             corner_rest: mesh.corners.iter().map(|c| c.rest).collect(),
             vertex_rest: mesh.vertex_rest.clone(),
-            lap_starts,
-            lap,
-            face_has_unknown,
-            rest_moments,
-            roles,
-            unknown_vertices,
-            offsets,
-            representative,
-            offset_of,
+            lap_starts: assembly.lap_starts,
+            lap: assembly.lap,
+            face_has_unknown: assembly.face_has_unknown,
+            rest_moments: assembly.rest_moments,
+            roles: roles.roles,
+            unknown_vertices: roles.unknown_vertices,
+            offsets: offsets.offsets,
+            representative: offsets.representative,
+            offset_of: offsets.offset_of,
             curve_starts,
             curve_corners,
-            held,
-            degenerate_faces,
-            k,
-            b,
+            held: roles.held,
+            degenerate_faces: assembly.degenerate_faces,
+            k: assembly.k,
+            b: assembly.b,
             factor,
             split: options.threads >= 2,
             stats,
@@ -652,80 +359,6 @@ impl ProfileSolver {
 
     pub fn build_stats(&self) -> BuildStats {
         self.stats
-    }
-
-    /// Buffers for [`ProfileSolver::deform`], sized for this solver; make one and reuse it.
-    pub fn workspace(&self) -> Result<FrameWorkspace, SolveError> {
-        let n_u = self.num_unknowns();
-        let lanes = match &self.factor {
-            None => Lanes::Empty,
-            Some(f) if self.split => Lanes::Split {
-                five: Lane::new(&f.layout),
-                four: Lane::new(&f.layout),
-                two: Lane::new(&f.layout),
-                one: Lane::new(&f.layout),
-            },
-            Some(f) => Lanes::Sequential {
-                nine: Lane::new(&f.layout),
-                three: Lane::new(&f.layout),
-            },
-        };
-        Ok(FrameWorkspace {
-            gradients: vec![[0.0; 9]; n_u],
-            coordinates: vec![[0.0; 3]; n_u],
-            lanes,
-            positions: vec![DVec3::ZERO; self.num_vertices],
-            vertex_gradients: vec![DMat3::IDENTITY; self.num_vertices],
-            face_gradients: vec![DMat3::IDENTITY; self.num_faces()],
-            offset_gradients: vec![DMat3::IDENTITY; self.offsets.len()],
-            offset_values: vec![DVec3::ZERO; self.offsets.len()],
-            stats: FrameStats::default(),
-            harmonic_done: false,
-        })
-    }
-
-    fn check_workspace(&self, ws: &FrameWorkspace) -> Result<(), SolveError> {
-        let n_u = self.num_unknowns();
-        let fits = ws.gradients.len() == n_u
-            && ws.coordinates.len() == n_u
-            && ws.positions.len() == self.num_vertices
-            && ws.vertex_gradients.len() == self.num_vertices
-            && ws.face_gradients.len() == self.num_faces()
-            && ws.offset_values.len() == self.offsets.len()
-            && ws.offset_gradients.len() == self.offsets.len();
-        if fits {
-            Ok(())
-        } else {
-            Err(SolveError::WorkspaceMismatch)
-        }
-    }
-
-    /// Solves K x = b in place for the nine harmonic columns, one row per unknown.
-    fn solve9(&self, rows: &mut [[f64; 9]], lanes: &mut Lanes) -> Result<(), SolveError> {
-        let Some(factor) = &self.factor else {
-            return Ok(());
-        };
-        let (layout, values) = (&factor.layout, &factor.values[..]);
-        let done = match lanes {
-            Lanes::Sequential { nine, .. } => layout.solve_unpermuted(values, rows, nine),
-            Lanes::Split { five, four, .. } => layout.solve_split(values, rows, five, four),
-            Lanes::Empty => false,
-        };
-        solved(done)
-    }
-
-    /// Solves K x = b in place for the three Poisson columns.
-    fn solve3(&self, rows: &mut [[f64; 3]], lanes: &mut Lanes) -> Result<(), SolveError> {
-        let Some(factor) = &self.factor else {
-            return Ok(());
-        };
-        let (layout, values) = (&factor.layout, &factor.values[..]);
-        let done = match lanes {
-            Lanes::Sequential { three, .. } => layout.solve_unpermuted(values, rows, three),
-            Lanes::Split { two, one, .. } => layout.solve_split(values, rows, two, one),
-            Lanes::Empty => false,
-        };
-        solved(done)
     }
 
     /// Column c of B: (unknown, value) pairs.
@@ -807,7 +440,7 @@ impl ProfileSolver {
     pub fn poisson(
         &self,
         x_c: &[DVec3],
-        rest: Option<RestPose<'_>>,
+        rest: Option<RestGeometry<'_>>,
         ws: &mut FrameWorkspace,
     ) -> Result<(), SolveError> {
         self.check_workspace(ws)?;
@@ -884,8 +517,8 @@ impl ProfileSolver {
         // Each offset corner's F·δ, δ measured again in another rest pose where its constraints'
         // rest targets can be read; then −VᵀL_hΔ, spread over the unknowns of its face.
         let read = |c: usize| {
-            let h = *self.representative.get(c)?;
-            corner_rest.get(h).copied()
+            let h = self.representative[c];
+            (h != usize::MAX).then(|| corner_rest[h])
         };
         for ((slot, o), f) in ws
             .offset_values
@@ -931,8 +564,8 @@ impl ProfileSolver {
                         if let Source::Constraint { a, b, t } = self.sources[h] {
                             sum += constraint_value(a, b, t);
                         }
-                        if let Some(delta) = ws.offset_values.get(self.offset_of[h]) {
-                            sum += *delta;
+                        if self.offset_of[h] != usize::MAX {
+                            sum += ws.offset_values[self.offset_of[h]];
                         }
                     }
                     sum / hs.len().max(1) as f64
@@ -949,7 +582,7 @@ impl ProfileSolver {
         &self,
         f_c: &[DMat3],
         x_c: &[DVec3],
-        rest: Option<RestPose<'_>>,
+        rest: Option<RestGeometry<'_>>,
         ws: &mut FrameWorkspace,
     ) -> Result<(), SolveError> {
         self.harmonic(f_c, ws)?;
@@ -960,38 +593,10 @@ impl ProfileSolver {
 /// Σ_k L_f[i][k] (x_k − centre) for corner i of a face with corners `xs` and row-major L_f.
 fn rest_moment(lf: &[f64], i: usize, xs: &[DVec3], centre: DVec3) -> DVec3 {
     let m = xs.len();
-    lf.get(i * m..(i + 1) * m)
-        .map(|row| {
-            row.iter()
-                .zip(xs)
-                .fold(DVec3::ZERO, |acc, (l, x)| acc + (*x - centre) * *l)
-        })
-        .unwrap_or(DVec3::ZERO)
-}
-
-/// Buffers for the triangular solves, per column group.
-#[derive(Debug)]
-enum Lanes {
-    /// No unknowns, nothing to solve.
-    Empty,
-    Sequential {
-        nine: Lane<9>,
-        three: Lane<3>,
-    },
-    Split {
-        five: Lane<5>,
-        four: Lane<4>,
-        two: Lane<2>,
-        one: Lane<1>,
-    },
-}
-
-fn solved(done: bool) -> Result<(), SolveError> {
-    if done {
-        Ok(())
-    } else {
-        Err(SolveError::WorkspaceMismatch)
-    }
+    lf[i * m..(i + 1) * m]
+        .iter()
+        .zip(xs)
+        .fold(DVec3::ZERO, |acc, (l, x)| acc + (*x - centre) * *l)
 }
 
 fn check_input(what: &'static str, len: usize, expected: usize) -> Result<(), SolveError> {
@@ -1003,56 +608,6 @@ fn check_input(what: &'static str, len: usize, expected: usize) -> Result<(), So
             len,
             expected,
         })
-    }
-}
-
-/// Per-frame buffers and results, made by [`ProfileSolver::workspace`].
-pub struct FrameWorkspace {
-    /// Harmonic right-hand sides and solutions, one row per unknown in permuted order.
-    gradients: Vec<[f64; 9]>,
-    /// Poisson right-hand sides and solutions, likewise.
-    coordinates: Vec<[f64; 3]>,
-    lanes: Lanes,
-    positions: Vec<DVec3>,
-    vertex_gradients: Vec<DMat3>,
-    face_gradients: Vec<DMat3>,
-    /// The interpolated constraint gradient F of each offset corner, from the last harmonic step.
-    offset_gradients: Vec<DMat3>,
-    /// F·δ per offset corner, from the last Poisson step.
-    offset_values: Vec<DVec3>,
-    stats: FrameStats,
-    harmonic_done: bool,
-}
-
-impl std::fmt::Debug for FrameWorkspace {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("FrameWorkspace")
-            .field("unknowns", &self.gradients.len())
-            .field("vertices", &self.positions.len())
-            .field("faces", &self.face_gradients.len())
-            .field("stats", &self.stats)
-            .finish_non_exhaustive()
-    }
-}
-
-impl FrameWorkspace {
-    /// Deformed input-mesh vertices from the last Poisson step.
-    pub fn positions(&self) -> &[DVec3] {
-        &self.positions
-    }
-
-    /// Per input-mesh vertex deformation gradients from the last harmonic step.
-    pub fn vertex_gradients(&self) -> &[DMat3] {
-        &self.vertex_gradients
-    }
-
-    /// F_f per cut face from the last harmonic step.
-    pub fn face_gradients(&self) -> &[DMat3] {
-        &self.face_gradients
-    }
-
-    pub fn stats(&self) -> FrameStats {
-        self.stats
     }
 }
 

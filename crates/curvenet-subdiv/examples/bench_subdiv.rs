@@ -1,25 +1,14 @@
 //! Limit-surface closest points and uniform refinement on a ~10k-face Catmull-Clark cage
-//! (`shapes::cube(41)`: 10 086 quads), single-threaded.
+//! (`curvenet_testkit::cube(41)`: 10 086 quads), single-threaded.
 //!
 //! `cargo run --ignore-rust-version --release -p curvenet-subdiv --features opensubdiv --example bench_subdiv`
 //! (`-- QUERIES` sets the number of closest-point queries; default 20 000).
 
 use curvenet_geom::glam::Vec3;
-use curvenet_subdiv::{refine_uniform, shapes, LimitOptions, LimitSurface, Scheme, SubdivMesh};
+use curvenet_subdiv::{refine_uniform, LimitOptions, LimitSurface, Scheme, SubdivMesh};
+use curvenet_testkit::Rng;
 use std::error::Error;
 use std::time::Instant;
-
-/// xorshift64*: a fixed seed gives the same queries on every run, with no dependency.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f32 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 40) as f32 / (1u64 << 24) as f32
-    }
-}
 
 fn main() -> Result<(), Box<dyn Error>> {
     let queries: usize = match std::env::args().nth(1) {
@@ -27,7 +16,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         None => 20_000,
     };
     let m = SubdivMesh {
-        mesh: shapes::cube(41),
+        mesh: curvenet_testkit::cube(41),
         scheme: Scheme::CatmullClark,
         ..SubdivMesh::default()
     };
@@ -43,16 +32,20 @@ fn main() -> Result<(), Box<dyn Error>> {
     );
     // Points near the surface: a random spot on a random cage face, moved up to 0.05 (about
     // one cage edge) in a random direction; the limit lies up to ~0.03 inside the cage.
-    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut rng = Rng::new(0x9e37_79b9_7f4a_7c15);
     let pts: Vec<Vec3> = (0..queries)
         .map(|_| {
-            let f = ((rng.next() * faces as f32) as usize).min(faces - 1);
+            let f = ((rng.next_f32() * faces as f32) as usize).min(faces - 1);
             let q = &m.mesh.face_indices[f * 4..f * 4 + 4];
             let c = |i: usize| m.mesh.points[q[i] as usize];
-            let (u, v) = (rng.next(), rng.next());
+            let (u, v) = (rng.next_f32(), rng.next_f32());
             let on = c(0).lerp(c(1), u).lerp(c(3).lerp(c(2), u), v);
-            let dir = Vec3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5);
-            on + dir.normalize_or_zero() * 0.05 * rng.next()
+            let dir = Vec3::new(
+                rng.next_f32() - 0.5,
+                rng.next_f32() - 0.5,
+                rng.next_f32() - 0.5,
+            );
+            on + dir.normalize_or_zero() * 0.05 * rng.next_f32()
         })
         .collect();
     let t = Instant::now();

@@ -26,15 +26,15 @@ mod limit_off;
 #[cfg(feature = "opensubdiv")]
 mod osd;
 mod refine;
-pub mod shapes;
-mod tags;
 
 #[cfg(feature = "opensubdiv")]
 pub use limit::LimitSurface;
 #[cfg(not(feature = "opensubdiv"))]
 pub use limit_off::LimitSurface;
 pub use refine::{RefinedInfluences, Refinement};
-pub use tags::{
+// The description of a subdivision mesh is plain geometry; re-exported so users of this crate
+// need not name two crates.
+pub use curvenet_geom::subdivision::{
     Boundary, Corner, CreaseEdge, Scheme, SubdivMesh, TagArray, TagError, Tags, TriangleRule,
     INFINITELY_SHARP,
 };

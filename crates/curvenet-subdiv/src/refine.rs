@@ -3,6 +3,7 @@
 //! same refined topology.
 
 use crate::{SubdivError, SubdivMesh, MAX_LEVEL};
+use curvenet_model::Influences;
 
 /// `m` refined uniformly to one level, with the OpenSubdiv refiner kept so that more data can
 /// follow the points.
@@ -31,9 +32,8 @@ impl std::fmt::Debug for Refinement {
 /// indices and weights per point.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RefinedInfluences {
-    pub indices: Vec<i32>,
-    pub weights: Vec<f32>,
-    pub per_point: usize,
+    /// `per_point` influences per refined point, in the cage's layout and joint order.
+    pub influences: Influences,
     /// The largest fraction of a refined point's weight that the `per_point` cut dropped
     /// (before renormalising): 0 when no refined point touches more joints than a cage point.
     pub max_dropped_weight: f32,
@@ -124,20 +124,24 @@ impl Refinement {
     /// the surface's own stencils blend. A refined point can then touch more joints than
     /// `per_point`; it keeps its `per_point` largest, renormalised to the sum it had, so the
     /// layout (`elementSize`) stays the input's.
-    pub fn influences(
-        &self,
-        indices: &[i32],
-        weights: &[f32],
-        per_point: usize,
-    ) -> Result<RefinedInfluences, SubdivError> {
-        let expected = per_point * self.cage_points;
-        if per_point == 0 || indices.len() != expected || weights.len() != expected {
-            return Err(SubdivError::DataLength {
-                expected,
-                actual: indices.len().min(weights.len()),
+    /// Rigid influences (one set for every point) follow no point and come back as they are.
+    pub fn influences(&self, cage: &Influences) -> Result<RefinedInfluences, SubdivError> {
+        if cage.is_rigid() {
+            return Ok(RefinedInfluences {
+                influences: cage.clone(),
+                max_dropped_weight: 0.0,
             });
         }
-        let mut joints: Vec<i32> = indices
+        let per_point = cage.per_point();
+        let (indices, weights) = cage.arrays();
+        let expected = per_point * self.cage_points;
+        if per_point == 0 || indices.len() != expected {
+            return Err(SubdivError::DataLength {
+                expected,
+                actual: indices.len(),
+            });
+        }
+        let mut joints: Vec<u32> = indices
             .iter()
             .zip(weights)
             .filter(|(_, &w)| w != 0.0)
@@ -148,7 +152,7 @@ impl Refinement {
         let n = self.mesh.mesh.points.len();
         // Per refined point: its best `per_point` (weight, joint), largest first, and the sum
         // of every weight it received.
-        let mut best: Vec<(f32, i32)> = vec![(0.0, 0); n * per_point];
+        let mut best: Vec<(f32, u32)> = vec![(0.0, 0); n * per_point];
         let mut total = vec![0.0f32; n];
         let mut dropped_max = 0.0f32;
         let mut dropped = vec![0.0f32; n];
@@ -206,9 +210,7 @@ impl Refinement {
             }
         }
         Ok(RefinedInfluences {
-            indices: out_i,
-            weights: out_w,
-            per_point,
+            influences: Influences::from_packed(out_i, out_w, per_point),
             max_dropped_weight: dropped_max,
         })
     }

@@ -3,6 +3,7 @@
 
 use super::*;
 use curvenet_geom::glam::DVec3;
+use curvenet_testkit as testkit;
 
 fn cc(mesh: PolyMesh) -> SubdivMesh {
     SubdivMesh {
@@ -74,7 +75,7 @@ fn matches_level6(m: &SubdivMesh, tol: f32) {
 
 #[test]
 fn cube_limit_matches_a_level_6_refinement() {
-    let m = cc(shapes::cube(1));
+    let m = cc(testkit::cube(1));
     matches_level6(&m, 2e-3);
     // The cage is nowhere near: its corners are 0.4 off the limit surface.
     let ls = limit(&m);
@@ -106,7 +107,7 @@ fn mixed_polygons_and_loop_match_level_6() {
     assert!(limit(&prism).num_patches() == 30);
     matches_level6(&prism, 2e-3);
     let loop_mesh = SubdivMesh {
-        mesh: shapes::octahedron(1.0),
+        mesh: testkit::octahedron(1.0),
         scheme: Scheme::Loop,
         ..SubdivMesh::default()
     };
@@ -136,7 +137,9 @@ fn bspline(t: f64) -> ([f64; 4], [f64; 4]) {
 fn regular_patch_is_the_closed_form_bicubic_b_spline() {
     let height = |i: u32, j: u32| ((i * 7 + j * 3) % 5) as f32 * 0.3 - 0.4;
     let n = 6;
-    let m = cc(shapes::grid(n, height));
+    let m = cc(testkit::Grid::new(n)
+        .height(move |x, y| height(x as u32, y as u32))
+        .mesh());
     let ls = limit(&m);
     let pt = |i: u32, j: u32| m.mesh.points[(j * (n + 1) + i) as usize].as_dvec3();
     // Face (2, 2): its 4 × 4 neighbourhood of points is interior, so its patch is regular.
@@ -182,7 +185,7 @@ fn regular_patch_is_the_closed_form_bicubic_b_spline() {
 fn infinitely_sharp_edges_keep_the_cube() {
     // Every edge of the cube infinitely sharp: each vertex has three sharp edges and becomes a
     // corner, so the limit surface is the cage itself.
-    let mut m = cc(shapes::cube(1));
+    let mut m = cc(testkit::cube(1));
     let mut edges: Vec<[u32; 2]> = m
         .mesh
         .faces()
@@ -225,7 +228,7 @@ fn infinitely_sharp_edges_keep_the_cube() {
 
 #[test]
 fn boundary_interpolation_decides_corners() {
-    let grid = || cc(shapes::grid(3, |_, _| 0.0));
+    let grid = || cc(testkit::Grid::new(3).mesh());
     let corner = Vec3::new(-0.5, -0.5, 0.0);
     // edgeAndCorner interpolates the corner vertex; edgeOnly rounds it off; none leaves only the
     // interior face with a limit surface.
@@ -249,7 +252,7 @@ fn boundary_interpolation_decides_corners() {
 
 #[test]
 fn refined_mesh_keeps_the_limit_surface() {
-    let mut m = cc(shapes::cube(1));
+    let mut m = cc(testkit::cube(1));
     m.tags.creases = vec![CreaseEdge {
         vertices: [m.mesh.face_indices[0], m.mesh.face_indices[1]],
         sharpness: 2.5,
@@ -320,7 +323,7 @@ fn refined_mesh_keeps_the_limit_surface() {
 
 #[test]
 fn bad_input_is_an_error() {
-    let mut m = cc(shapes::cube(1));
+    let mut m = cc(testkit::cube(1));
     m.tags.corners = vec![Corner {
         vertex: 99,
         sharpness: 1.0,
@@ -331,25 +334,25 @@ fn bad_input_is_an_error() {
     );
     let quads = SubdivMesh {
         scheme: Scheme::Loop,
-        ..cc(shapes::cube(1))
+        ..cc(testkit::cube(1))
     };
     assert!(matches!(
         LimitSurface::new(&quads, &LimitOptions::default()),
         Err(SubdivError::LoopNeedsTriangles { face: 0, count: 4 })
     ));
     assert_eq!(
-        refine_uniform(&cc(shapes::cube(1)), MAX_LEVEL + 1).unwrap_err(),
+        refine_uniform(&cc(testkit::cube(1)), MAX_LEVEL + 1).unwrap_err(),
         SubdivError::LevelTooDeep(MAX_LEVEL + 1)
     );
     let none = SubdivMesh {
         scheme: Scheme::None,
-        ..cc(shapes::cube(1))
+        ..cc(testkit::cube(1))
     };
     assert_eq!(
         LimitSurface::new(&none, &LimitOptions::default()).unwrap_err(),
         SubdivError::NotSubdivided
     );
-    let ls = limit(&cc(shapes::cube(1)));
+    let ls = limit(&cc(testkit::cube(1)));
     assert!(ls.closest(Vec3::NAN).is_err());
     assert!(ls.evaluate(99, 0.5, 0.5).is_err());
     assert!(ls.evaluate(0, 1.5, 0.5).is_err());
@@ -357,7 +360,7 @@ fn bad_input_is_an_error() {
 
 #[test]
 fn authoring_surface_is_the_limit_with_cage_length_scales() {
-    let m = cc(shapes::cube(1));
+    let m = cc(testkit::cube(1));
     let (s, warning) = authoring_surface(&m).unwrap();
     assert!(warning.is_none());
     let at = s.closest(Vec3::splat(2.0)).unwrap();

@@ -1,10 +1,11 @@
 //! The default build (no OpenSubdiv): everything says so instead of failing obscurely.
 
 use super::*;
+use curvenet_testkit as testkit;
 
 fn cube() -> SubdivMesh {
     SubdivMesh {
-        mesh: shapes::cube(1),
+        mesh: testkit::cube(1),
         ..SubdivMesh::default()
     }
 }
@@ -46,7 +47,7 @@ fn drawing_falls_back_to_the_cage_with_a_warning() {
 
 #[test]
 fn refined_face_counts_follow_the_cage() {
-    let cube = shapes::cube(1);
+    let cube = testkit::cube(1);
     assert_eq!(refined_face_count(&cube, Scheme::CatmullClark, 0), 6);
     assert_eq!(refined_face_count(&cube, Scheme::CatmullClark, 3), 6 * 64);
     let mixed = PolyMesh {
@@ -56,7 +57,35 @@ fn refined_face_counts_follow_the_cage() {
     };
     assert_eq!(refined_face_count(&mixed, Scheme::CatmullClark, 2), 8 * 4);
     assert_eq!(
-        refined_face_count(&shapes::octahedron(1.0), Scheme::Loop, 2),
+        refined_face_count(&testkit::octahedron(1.0), Scheme::Loop, 2),
         8 * 16
     );
+}
+
+/// The OpenSubdiv tests (`tests.rs`, `tests_refine.rs`) are compiled out of this build: name
+/// them rather than let them drop out of the count silently. Read from their source, so the
+/// list cannot go stale.
+#[test]
+fn opensubdiv_tests_skipped() {
+    use std::io::Write;
+    let names: Vec<&str> = [include_str!("tests.rs"), include_str!("tests_refine.rs")]
+        .into_iter()
+        .flat_map(|src| src.split("#[test]\nfn ").skip(1))
+        .filter_map(|rest| rest.split('(').next())
+        .collect();
+    assert!(!names.is_empty());
+    assert!(
+        names
+            .iter()
+            .all(|n| n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')),
+        "{names:?}"
+    );
+    // Straight to stderr, in one write: the test harness swallows `eprintln!` from passing
+    // tests, and pieces would interleave with its own output.
+    let line = format!(
+        "\nskipped: {} tests need OpenSubdiv (run with --features curvenet-subdiv/opensubdiv): {}\n",
+        names.len(),
+        names.join(", ")
+    );
+    let _ = std::io::stderr().write_all(line.as_bytes());
 }

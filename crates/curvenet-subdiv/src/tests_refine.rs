@@ -1,10 +1,12 @@
 //! [`Refinement`]: primvars, per-face data and skinning influences follow the points.
 
 use super::*;
+use curvenet_model::Influences;
+use curvenet_testkit as testkit;
 
 fn cube(n: u32) -> SubdivMesh {
     SubdivMesh {
-        mesh: shapes::cube(n),
+        mesh: testkit::cube(n),
         ..SubdivMesh::default()
     }
 }
@@ -79,20 +81,21 @@ fn face_data_follows_the_cage_face() {
 fn influences_refine_as_weights_and_keep_their_layout() {
     let m = cube(3);
     let t: Vec<f32> = m.mesh.points.iter().map(|p| (p.x + 1.0) / 2.0).collect();
-    let indices: Vec<i32> = t.iter().flat_map(|_| [1, 4]).collect();
+    let indices: Vec<u32> = t.iter().flat_map(|_| [1, 4]).collect();
     let weights: Vec<f32> = t.iter().flat_map(|&t| [1.0 - t, t]).collect();
     let r = Refinement::new(&m, 2).unwrap();
-    let inf = r.influences(&indices, &weights, 2).unwrap();
+    let inf = r
+        .influences(&Influences::from_packed(indices, weights, 2))
+        .unwrap();
     let n = r.mesh.mesh.points.len();
-    assert_eq!((inf.indices.len(), inf.weights.len()), (2 * n, 2 * n));
+    let (out_i, out_w) = inf.influences.arrays();
+    assert_eq!(
+        (out_i.len(), out_w.len(), inf.influences.per_point()),
+        (2 * n, 2 * n, 2)
+    );
     assert_eq!(inf.max_dropped_weight, 0.0);
     let t_refined = r.vertex_data(1, t, false).unwrap();
-    for (p, (js, ws)) in inf
-        .indices
-        .chunks_exact(2)
-        .zip(inf.weights.chunks_exact(2))
-        .enumerate()
-    {
+    for (p, (js, ws)) in out_i.chunks_exact(2).zip(out_w.chunks_exact(2)).enumerate() {
         assert!((ws[0] + ws[1] - 1.0).abs() < 1e-5);
         assert!(ws[0] >= ws[1], "largest first");
         let w4: f32 = js
@@ -111,7 +114,7 @@ fn influences_refine_as_weights_and_keep_their_layout() {
 #[test]
 fn influences_cut_to_the_heaviest_joints() {
     let m = cube(4);
-    let indices: Vec<i32> = m
+    let indices: Vec<u32> = m
         .mesh
         .points
         .iter()
@@ -127,19 +130,26 @@ fn influences_cut_to_the_heaviest_joints() {
         .collect();
     let weights = vec![1.0; indices.len()];
     let r = Refinement::new(&m, 1).unwrap();
-    let inf = r.influences(&indices, &weights, 1).unwrap();
+    let cage = Influences::from_packed(indices.clone(), weights.clone(), 1);
+    let inf = r.influences(&cage).unwrap();
     assert!(inf.max_dropped_weight > 0.0 && inf.max_dropped_weight <= 0.5 + 1e-6);
-    assert!(inf.weights.iter().all(|&w| (w - 1.0).abs() < 1e-5));
+    let (out_i, out_w) = inf.influences.arrays();
+    assert!(out_w.iter().all(|&w| (w - 1.0).abs() < 1e-5));
     // Far from a seam a refined point keeps the joint of the cage points around it.
-    for (p, &j) in r.mesh.mesh.points.iter().zip(&inf.indices) {
+    for (p, &j) in r.mesh.mesh.points.iter().zip(out_i) {
         if p.x < -0.8 {
             assert_eq!(j, 0);
         } else if p.x > 0.8 {
             assert_eq!(j, 2);
         }
     }
+    let short = Influences::from_packed(indices[1..].to_vec(), weights[1..].to_vec(), 1);
     assert!(matches!(
-        r.influences(&indices[1..], &weights[1..], 1),
+        r.influences(&short),
         Err(SubdivError::DataLength { .. })
     ));
+    // Rigid influences follow no point: they come back unchanged.
+    let rigid = Influences::new(&[2], &[1.0], 1, true, m.mesh.points.len(), None, 3).unwrap();
+    let same = r.influences(&rigid).unwrap();
+    assert_eq!((same.influences, same.max_dropped_weight), (rigid, 0.0));
 }

@@ -1,23 +1,21 @@
 //! Writing a baked layer: it sublayers the input (by relative path) and carries `over` specs with
 //! `points` (and `extent`, and per-point normals where the input has them) sampled at every baked
 //! frame. The skinning that produced the points is switched off in the baked layer (no skeleton
-//! bound, influences blocked), so a
-//! UsdSkel-aware consumer does not deform the meshes a second time.
+//! bound, influences blocked), so a UsdSkel-aware consumer does not deform the meshes a second
+//! time.
 //!
-//! Time-sample maps are written whole, once per attribute: openusd rewrites the map on every
-//! per-sample write, which is quadratic in the frame count. The output is written to a temporary
-//! file beside the destination and renamed into place, so a failed or interrupted bake never
-//! leaves a partial file under the final name.
+//! Time-sample maps are written whole, once per attribute ([`crate::layer::Attribute::set_samples`]).
+//! The output is written to a temporary file beside the destination and renamed into place, so a
+//! failed or interrupted bake never leaves a partial file under the final name.
 
 use crate::error::UsdError;
+use crate::layer::{LayerFile, LayerHeader, Specs};
+use crate::tokens::{EXTENT, JOINT_INDICES, JOINT_WEIGHTS, POINTS, SKEL_SKELETON};
 use crate::value::to_gf_vec3f;
 use curvenet_geom::Aabb;
 use glam::Vec3;
-use openusd::sdf::{
-    self, AttributeSpecMut, FieldKey, LayerOffset, PrimSpecMut, RelationshipSpecMut, Value,
-    Variability,
-};
-use std::path::{Component, Path, PathBuf};
+use openusd::sdf::{AuthoringError, Value};
+use std::path::{Path, PathBuf};
 
 /// One mesh's baked samples.
 #[derive(Clone, Debug, Default)]
@@ -46,7 +44,8 @@ pub struct BakeLayer {
     pub meshes: Vec<BakedMesh>,
 }
 
-const SKEL_PRIMVARS: [&str; 2] = ["primvars:skel:jointIndices", "primvars:skel:jointWeights"];
+/// The skinning influences a bake blocks, with their types.
+const SKEL_PRIMVARS: [(&str, &str); 2] = [(JOINT_INDICES, "int[]"), (JOINT_WEIGHTS, "float[]")];
 
 /// How a baked layer carries its samples.
 #[derive(Clone, Copy, Debug)]
@@ -78,63 +77,62 @@ pub fn write_bake_as(
     mut bake: BakeLayer,
     output: BakeOutput<'_>,
 ) -> Result<(), UsdError> {
-    let (dir, _) = crate::write::check_output(out)?;
-    let sublayer =
-        relative_path(&bake.source, &dir).map_err(|m| UsdError::file(&bake.source, m))?;
-    let mut layer = sdf::Layer::new_anonymous(out.display());
+    let sublayer = crate::layer::sublayer_path(&bake.source, out)?;
     let meshes = std::mem::take(&mut bake.meshes);
-    layer
-        .edit(|l| {
-            {
-                let mut root = l.pseudo_root_mut()?;
-                if !matches!(output, BakeOutput::Clip) {
-                    root.insert_sublayer(0, sublayer.clone(), LayerOffset::IDENTITY);
+    let header = header(&bake, &sublayer, output);
+    let mut layer = LayerFile::create(out);
+    layer.edit("cannot build the baked layer", |s| {
+        s.header(&header)?;
+        for mesh in meshes {
+            s.over(&mesh.path)?;
+            match output {
+                BakeOutput::Single => {
+                    switch_off_skinning(s, &mesh)?;
+                    write_samples(s, mesh, &bake.frames)?;
                 }
-                if let (Some(first), Some(last)) = (bake.frames.first(), bake.frames.last()) {
-                    root.set_start_time_code(*first);
-                    root.set_end_time_code(*last);
-                }
-                root.set_time_codes_per_second(bake.time_codes_per_second);
-                root.set_frames_per_second(bake.frames_per_second);
-                if let Some(up) = &bake.up_axis {
-                    root.set("upAxis", Value::token(up.as_str()));
-                }
-                if let Some(m) = bake.meters_per_unit {
-                    root.set("metersPerUnit", Value::Double(m));
-                }
-                root.set_documentation(format!(
-                    "Baked by curvenet {} from {sublayer}",
-                    env!("CARGO_PKG_VERSION")
-                ));
-            }
-            if let Some(dp) = &bake.default_prim {
-                l.set_default_prim(dp.as_str())?;
-            }
-            for mesh in meshes {
-                PrimSpecMut::over(l.data_mut(), mesh.path.as_str())?;
-                match output {
-                    BakeOutput::Single => {
-                        switch_off_skinning(l.data_mut(), &mesh)?;
-                        write_samples(l.data_mut(), mesh, &bake.frames)?;
-                    }
-                    BakeOutput::Clip => write_samples(l.data_mut(), mesh, &bake.frames)?,
-                    BakeOutput::Stitch { clips, manifest } => {
-                        switch_off_skinning(l.data_mut(), &mesh)?;
-                        write_clip_set(l.data_mut(), &mesh, &bake.frames, clips, manifest)?;
-                    }
+                BakeOutput::Clip => write_samples(s, mesh, &bake.frames)?,
+                BakeOutput::Stitch { clips, manifest } => {
+                    switch_off_skinning(s, &mesh)?;
+                    write_clip_set(s, &mesh, &bake.frames, clips, manifest)?;
                 }
             }
-            Ok(())
-        })
-        .map_err(|e| UsdError::file(out, format!("cannot build the baked layer: {e}")))?;
-    crate::write::save_layer_atomic(&layer, out)
+        }
+        Ok(())
+    })?;
+    layer.save()
+}
+
+/// The baked layer's metadata: the source sublayered (except in a clip, which holds only
+/// samples), the frame range and rates, and the source's stage metadata, so the baked stage
+/// reads the same.
+fn header(bake: &BakeLayer, sublayer: &str, output: BakeOutput<'_>) -> LayerHeader {
+    LayerHeader {
+        sublayers: match output {
+            BakeOutput::Clip => Vec::new(),
+            _ => vec![sublayer.to_string()],
+        },
+        time_codes: bake
+            .frames
+            .first()
+            .zip(bake.frames.last())
+            .map(|(a, b)| (*a, *b)),
+        time_codes_per_second: Some(bake.time_codes_per_second),
+        frames_per_second: Some(bake.frames_per_second),
+        up_axis: bake.up_axis.clone(),
+        meters_per_unit: bake.meters_per_unit,
+        documentation: Some(format!(
+            "Baked by curvenet {} from {sublayer}",
+            env!("CARGO_PKG_VERSION")
+        )),
+        default_prim: bake.default_prim.clone(),
+    }
 }
 
 /// The attributes a bake varies over time, as (name, type).
 fn varying(mesh: &BakedMesh) -> Vec<(String, &'static str)> {
     let mut v = vec![
-        ("points".to_string(), "point3f[]"),
-        ("extent".to_string(), "float3[]"),
+        (POINTS.to_string(), "point3f[]"),
+        (EXTENT.to_string(), "float3[]"),
     ];
     if let Some((name, _)) = &mesh.normals {
         v.push((name.clone(), "normal3f[]"));
@@ -146,34 +144,26 @@ fn varying(mesh: &BakedMesh) -> Vec<(String, &'static str)> {
 /// USD which attributes to look up in the clips.
 pub fn write_clip_manifest(out: &Path, bake: &BakeLayer) -> Result<(), UsdError> {
     crate::write::check_output(out)?;
-    let mut layer = sdf::Layer::new_anonymous(out.display());
-    layer
-        .edit(|l| {
-            for mesh in &bake.meshes {
-                PrimSpecMut::over(l.data_mut(), mesh.path.as_str())?;
-                for (name, ty) in varying(mesh) {
-                    AttributeSpecMut::new(
-                        l.data_mut(),
-                        format!("{}.{name}", mesh.path).as_str(),
-                        ty,
-                        Variability::Varying,
-                        false,
-                    )?;
-                }
+    let mut layer = LayerFile::create(out);
+    layer.edit("cannot build the clip manifest", |s| {
+        for mesh in &bake.meshes {
+            s.over(&mesh.path)?;
+            for (name, ty) in varying(mesh) {
+                s.attribute(&mesh.path, &name, ty)?;
             }
-            Ok(())
-        })
-        .map_err(|e| UsdError::file(out, format!("cannot build the clip manifest: {e}")))?;
-    crate::write::save_layer_atomic(&layer, out)
+        }
+        Ok(())
+    })?;
+    layer.save()
 }
 
 fn write_clip_set(
-    data: &mut dyn sdf::AbstractData,
+    s: &mut Specs<'_, '_>,
     mesh: &BakedMesh,
     frames: &[f64],
     clips: &[(f64, String)],
     manifest: &str,
-) -> Result<(), sdf::AuthoringError> {
+) -> Result<(), AuthoringError> {
     use openusd::gf;
     use openusd::sdf::AssetPath;
     let (Some(&first), Some(&last)) = (frames.first(), frames.last()) else {
@@ -212,23 +202,19 @@ fn write_clip_set(
     ]
     .into_iter()
     .collect();
-    let path = sdf::Path::new(&mesh.path)?;
-    data.set_field(
-        &path,
+    s.set_prim_field(
+        &mesh.path,
         "clips",
         Value::Dictionary(
             [("default".to_string(), Value::Dictionary(set))]
                 .into_iter()
                 .collect(),
         ),
-    );
-    Ok(())
+    )
 }
 
-fn samples(frames: &[f64], values: impl Iterator<Item = Value>) -> Value {
-    Value::TimeSamples(sdf::normalize_time_samples(
-        frames.iter().copied().zip(values).collect(),
-    ))
+fn samples(frames: &[f64], values: impl Iterator<Item = Value>) -> Vec<(f64, Value)> {
+    frames.iter().copied().zip(values).collect()
 }
 
 /// Reinterprets glam points as USD's `GfVec3f` in place: both are three packed `f32`s.
@@ -239,11 +225,10 @@ fn into_usd_points(points: Vec<Vec3>) -> Value {
 }
 
 fn write_samples(
-    data: &mut dyn sdf::AbstractData,
+    s: &mut Specs<'_, '_>,
     mesh: BakedMesh,
     frames: &[f64],
-) -> Result<(), sdf::AuthoringError> {
-    let attr = |name: &str| format!("{}.{name}", mesh.path);
+) -> Result<(), AuthoringError> {
     let extents: Vec<Value> = mesh
         .points
         .iter()
@@ -258,40 +243,16 @@ fn write_samples(
             )
         })
         .collect();
-    AttributeSpecMut::new(
-        &mut *data,
-        attr("extent").as_str(),
-        "float3[]",
-        Variability::Varying,
-        false,
-    )?
-    .set(
-        FieldKey::TimeSamples.as_str(),
-        samples(frames, extents.into_iter()),
-    );
-    AttributeSpecMut::new(
-        &mut *data,
-        attr("points").as_str(),
-        "point3f[]",
-        Variability::Varying,
-        false,
-    )?
-    .set(
-        FieldKey::TimeSamples.as_str(),
-        samples(frames, mesh.points.into_iter().map(into_usd_points)),
-    );
+    s.attribute(&mesh.path, EXTENT, "float3[]")?
+        .set_samples(samples(frames, extents.into_iter()));
+    s.attribute(&mesh.path, POINTS, "point3f[]")?
+        .set_samples(samples(
+            frames,
+            mesh.points.into_iter().map(into_usd_points),
+        ));
     if let Some((name, normals)) = mesh.normals {
-        AttributeSpecMut::new(
-            &mut *data,
-            attr(&name).as_str(),
-            "normal3f[]",
-            Variability::Varying,
-            false,
-        )?
-        .set(
-            FieldKey::TimeSamples.as_str(),
-            samples(frames, normals.into_iter().map(into_usd_points)),
-        );
+        s.attribute(&mesh.path, &name, "normal3f[]")?
+            .set_samples(samples(frames, normals.into_iter().map(into_usd_points)));
     }
     Ok(())
 }
@@ -299,98 +260,12 @@ fn write_samples(
 /// Switches skinning off for consumers of the baked layer: bind no skeleton and block the
 /// influences. SkelBindingAPI stays applied, because Pixar's validators flag the remaining
 /// binding properties (geomBindTransform, …) on a prim without it.
-fn switch_off_skinning(
-    data: &mut dyn sdf::AbstractData,
-    mesh: &BakedMesh,
-) -> Result<(), sdf::AuthoringError> {
-    let attr = |name: &str| format!("{}.{name}", mesh.path);
+fn switch_off_skinning(s: &mut Specs<'_, '_>, mesh: &BakedMesh) -> Result<(), AuthoringError> {
     if mesh.was_skinned {
-        RelationshipSpecMut::new(
-            &mut *data,
-            attr("skel:skeleton").as_str(),
-            Variability::Uniform,
-            false,
-        )?
-        .set_target_paths(Vec::<sdf::Path>::new())?;
-        for name in SKEL_PRIMVARS {
-            let ty = if name.ends_with("Indices") {
-                "int[]"
-            } else {
-                "float[]"
-            };
-            AttributeSpecMut::new(
-                &mut *data,
-                attr(name).as_str(),
-                ty,
-                Variability::Varying,
-                false,
-            )?
-            .set_default(Value::ValueBlock)?;
+        s.set_targets(&mesh.path, SKEL_SKELETON, &[])?;
+        for (name, ty) in SKEL_PRIMVARS {
+            s.attribute(&mesh.path, name, ty)?.block()?;
         }
     }
     Ok(())
-}
-
-/// `target` as a path relative to directory `from`, with `/` separators (USD asset paths).
-///
-/// Lexical, like USD's anchoring: symlinks are not resolved, since a layer's relative asset
-/// paths are read from the directory its identifier names, which may itself be a link.
-pub fn relative_path(target: &Path, from: &Path) -> Result<String, String> {
-    let target = lexical_absolute(target).map_err(|e| format!("cannot resolve path: {e}"))?;
-    let from =
-        lexical_absolute(from).map_err(|e| format!("cannot resolve {}: {e}", from.display()))?;
-    let t: Vec<Component> = target.components().collect();
-    let f: Vec<Component> = from.components().collect();
-    let common = t.iter().zip(&f).take_while(|(a, b)| a == b).count();
-    let mut parts: Vec<String> = std::iter::repeat_n("..".to_string(), f.len() - common).collect();
-    parts.extend(
-        t[common..]
-            .iter()
-            .map(|c| c.as_os_str().to_string_lossy().into_owned()),
-    );
-    let rel = parts.join("/");
-    Ok(if rel.starts_with("..") {
-        rel
-    } else {
-        format!("./{rel}")
-    })
-}
-
-/// `path` made absolute against the working directory, with `.` and `..` folded away, without
-/// touching the file system beyond reading the working directory.
-fn lexical_absolute(path: &Path) -> std::io::Result<PathBuf> {
-    let mut out = PathBuf::new();
-    for c in std::path::absolute(path)?.components() {
-        match c {
-            Component::CurDir => {}
-            Component::ParentDir => {
-                out.pop();
-            }
-            other => out.push(other.as_os_str()),
-        }
-    }
-    Ok(out)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn relative_paths_climb_and_descend() {
-        let dir = tempfile::tempdir().unwrap();
-        let a = dir.path().join("shots/sh010");
-        let b = dir.path().join("assets/arm");
-        std::fs::create_dir_all(&a).unwrap();
-        std::fs::create_dir_all(&b).unwrap();
-        std::fs::write(b.join("shot.usda"), "#usda 1.0\n").unwrap();
-        assert_eq!(
-            relative_path(&b.join("shot.usda"), &a).unwrap(),
-            "../../assets/arm/shot.usda"
-        );
-        assert_eq!(
-            relative_path(&b.join("shot.usda"), &b).unwrap(),
-            "./shot.usda"
-        );
-    }
 }

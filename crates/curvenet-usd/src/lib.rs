@@ -4,9 +4,12 @@
 //!   per-frame values the evaluator asks for — joint poses and transforms at a time code.
 //! * [`schema`]: the curvenet schema's fallback values, read from the same generated schema file
 //!   that Pixar's USD loads as a plugin, so there is one source of truth.
+//! * [`layer`]: authoring layers — the one spec builder, atomic save, relative asset paths.
 //! * [`bake`]: writing baked layers (sublayer the input, `over` specs with time samples).
-//! * [`refine`]: writing a uniformly refined layer (a denser cage of the same limit surface).
+//! * [`refine`]: a uniform refinement's USD side, on plain data: reading what it carries along,
+//!   writing the refined layer (the subdivision itself is `curvenet_eval::refine`).
 //! * [`rig`]: editing one rig layer: curvenet specs and their UsdSkel bindings.
+//! * [`tokens`]: every property name and token the crate uses, and the model enums' tokens.
 //! * [`write`]: atomic, buffered layer output.
 //! * [`value`]: converting USD values to the project's types and to JSON, with errors that name
 //!   the property.
@@ -15,10 +18,12 @@
 
 pub mod bake;
 pub mod error;
+pub mod layer;
 pub mod read;
 pub mod refine;
 pub mod rig;
 pub mod schema;
+pub mod tokens;
 pub mod value;
 pub mod write;
 

@@ -6,14 +6,17 @@
 //! carried through untouched (openusd keeps the data; text formatting may be normalised).
 
 use crate::error::UsdError;
+use crate::layer::{LayerFile, Specs};
+use crate::tokens::{
+    BASIS, DEFORMER, ELEMENT_SIZE, EXTENT, GEOM_BIND_TRANSFORM, INTERPOLATION, JOINT_INDICES,
+    JOINT_WEIGHTS, POINTS, REST_POSE, SKEL_BINDING_API, SKEL_JOINTS, SKEL_SKELETON, SPLINE_INDICES,
+    SURFACE, VERTEX, WIDTHS,
+};
 use crate::value::to_gf_vec3f;
 use glam::Vec3;
-use openusd::sdf::{
-    self, AttributeSpecMut, FieldKey, LayerOffset, PrimSpecMut, RelationshipSpecMut, Specifier,
-    TokenListOp, Value, Variability,
-};
+use openusd::sdf::{self, AuthoringError, Value};
 use openusd::tf::Token;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Joint influences to author on a curvenet's control points, in UsdSkel's layout.
 #[derive(Clone, Debug, PartialEq)]
@@ -46,15 +49,17 @@ pub struct CurvenetSpec {
 
 /// A layer opened for editing.
 pub struct RigLayer {
-    path: PathBuf,
-    layer: sdf::Layer,
-    created: bool,
+    file: LayerFile,
 }
 
-const POINTS: &str = "points";
-const INDICES: &str = "curvenet:splineIndices";
-const JI: &str = "primvars:skel:jointIndices";
-const JW: &str = "primvars:skel:jointWeights";
+/// What removing a binding takes off the curvenet.
+const BINDING_PROPERTIES: [&str; 5] = [
+    SKEL_SKELETON,
+    SKEL_JOINTS,
+    JOINT_INDICES,
+    JOINT_WEIGHTS,
+    GEOM_BIND_TRANSFORM,
+];
 
 impl RigLayer {
     /// Opens `path` for editing, or starts a new empty layer there if it does not exist.
@@ -66,66 +71,37 @@ impl RigLayer {
                 "rig layers must be .usda, .usdc or .usd (a .usdz cannot be edited in place)",
             ));
         }
-        if path.exists() {
-            let abs = std::fs::canonicalize(path).map_err(|e| UsdError::file(path, e))?;
-            let layer = sdf::Layer::open(abs.to_string_lossy())
-                .map_err(|e| UsdError::file(path, format!("cannot open layer: {e}")))?;
-            Ok(RigLayer {
-                path: abs,
-                layer,
-                created: false,
-            })
-        } else {
-            Ok(RigLayer {
-                path: path.to_path_buf(),
-                layer: sdf::Layer::new_anonymous(path.display()),
-                created: true,
-            })
-        }
+        Ok(RigLayer {
+            file: LayerFile::open_or_create(path)?,
+        })
     }
 
     pub fn path(&self) -> &Path {
-        &self.path
+        self.file.path()
     }
 
     pub fn was_created(&self) -> bool {
-        self.created
+        self.file.was_created()
     }
 
     /// The layer as usda text (for dry runs and reviews).
     pub fn to_text(&self) -> Result<String, UsdError> {
-        self.layer
-            .export_to_string()
-            .map_err(|e| UsdError::file(&self.path, format!("cannot serialise: {e}")))
+        self.file.to_text()
     }
 
     fn edit(
         &mut self,
-        f: impl FnOnce(&mut sdf::LayerEdit<'_>) -> Result<(), sdf::AuthoringError>,
+        f: impl FnOnce(&mut Specs<'_, '_>) -> Result<(), AuthoringError>,
     ) -> Result<(), UsdError> {
-        let path = self.path.clone();
-        self.layer
-            .edit(f)
-            .map(|_| ())
-            .map_err(|e| UsdError::file(&path, format!("cannot edit layer: {e}")))
+        self.file.edit("cannot edit layer", f)
     }
 
     /// Adds `sublayer` (an asset path as authored, e.g. `./arms.usda`) as the strongest sublayer, unless present.
     pub fn add_sublayer(&mut self, sublayer: &str) -> Result<bool, UsdError> {
-        let present = self
-            .layer
-            .pseudo_root()
-            .and_then(|r| r.get::<Vec<String>>(FieldKey::SubLayers.as_str()))
-            .is_some_and(|subs| subs.iter().any(|s| s == sublayer));
-        if present {
+        if self.file.sublayers().iter().any(|s| s == sublayer) {
             return Ok(false);
         }
-        let sublayer = sublayer.to_string();
-        self.edit(|l| {
-            l.pseudo_root_mut()?
-                .insert_sublayer(0, sublayer, LayerOffset::IDENTITY);
-            Ok(())
-        })?;
+        self.edit(|s| s.insert_sublayer(sublayer))?;
         Ok(true)
     }
 
@@ -137,107 +113,32 @@ impl RigLayer {
         spec: &CurvenetSpec,
         define: bool,
     ) -> Result<(), UsdError> {
-        let file = self.path.clone();
-        let spec = spec.clone();
-        let prim_s = prim.to_string();
-        self.edit(move |l| {
-            let exists = l.prim_mut(prim_s.as_str())?.is_some();
-            if define && !exists {
-                PrimSpecMut::new(
-                    l.data_mut(),
-                    prim_s.as_str(),
-                    Specifier::Def,
-                    crate::schema::CURVENET,
-                )?;
+        self.edit(|s| {
+            if define && !s.has_prim(prim)? {
+                s.define(prim, crate::schema::CURVENET)?;
             } else {
-                PrimSpecMut::over(l.data_mut(), prim_s.as_str())?;
+                s.over(prim)?;
             }
-            let data = l.data_mut();
-            if let Some(points) = &spec.points {
-                set_attr(
-                    data,
-                    &prim_s,
-                    POINTS,
-                    "point3f[]",
-                    Value::Vec3fVec(points.iter().copied().map(to_gf_vec3f).collect()),
-                )?;
-                let extent = curvenet_geom::Aabb::from_points(points).to_extent();
-                set_attr(
-                    data,
-                    &prim_s,
-                    "extent",
-                    "float3[]",
-                    Value::Vec3fVec(extent.iter().copied().map(to_gf_vec3f).collect()),
-                )?;
-            }
-            if let Some(widths) = &spec.widths {
-                set_attr(
-                    data,
-                    &prim_s,
-                    "widths",
-                    "float[]",
-                    Value::FloatVec(widths.clone()),
-                )?;
-                set_field(
-                    data,
-                    &prim_s,
-                    "widths",
-                    "interpolation",
-                    Value::token("vertex"),
-                );
-            }
-            if let Some(indices) = &spec.spline_indices {
-                set_attr(
-                    data,
-                    &prim_s,
-                    INDICES,
-                    "int[]",
-                    Value::IntVec(indices.clone()),
-                )?;
-            }
-            for (name, token) in [
-                ("curvenet:basis", &spec.basis),
-                ("curvenet:deformer", &spec.deformer),
-                ("curvenet:restPose", &spec.rest_pose),
-            ] {
-                if let Some(token) = token {
-                    set_uniform(data, &prim_s, name, "token", Value::token(token.as_str()))?;
-                }
-            }
-            if let Some(surface) = &spec.surface {
-                set_rel(data, &prim_s, "curvenet:surface", &[surface.as_str()])?;
-            }
+            write_geometry(s, prim, spec)?;
+            write_settings(s, prim, spec)?;
             match &spec.binding {
-                None => {}
-                Some(Some(b)) => write_binding(data, &prim_s, b)?,
-                Some(None) => {
-                    unbind_api(data, &prim_s);
-                    for name in [
-                        "skel:skeleton",
-                        "skel:joints",
-                        JI,
-                        JW,
-                        "primvars:skel:geomBindTransform",
-                    ] {
-                        l.remove_spec(&sdf::Path::new(&prop_path(&prim_s, name))?)?;
-                    }
-                }
+                None => Ok(()),
+                Some(Some(b)) => write_binding(s, prim, b),
+                Some(None) => remove_binding(s, prim),
             }
-            Ok(())
         })
         .map_err(|e| UsdError {
             prim: Some(prim.to_string()),
-            ..UsdError::file(&file, e.message)
+            ..e
         })
     }
 
     /// Removes the prim spec at `prim` (and everything under it) from this layer.
     pub fn remove_prim(&mut self, prim: &str) -> Result<bool, UsdError> {
-        let file = self.path.clone();
-        let path = sdf::Path::new(prim).map_err(|e| UsdError::prim(&file, prim, e))?;
+        let path = sdf::Path::new(prim).map_err(|e| UsdError::prim(self.path(), prim, e))?;
         let mut removed = false;
-        self.edit(|l| {
-            removed = l.remove_spec(&path)?;
+        self.edit(|s| {
+            removed = s.remove(&path)?;
             Ok(())
         })?;
         Ok(removed)
@@ -245,168 +146,89 @@ impl RigLayer {
 
     /// Writes the layer back atomically (temporary file beside it, then rename).
     pub fn save(&self) -> Result<(), UsdError> {
-        crate::write::save_layer_atomic(&self.layer, &self.path)
+        self.file.save()
     }
 }
 
-fn prop_path(prim: &str, name: &str) -> String {
-    format!("{prim}.{name}")
-}
-
-/// Sets an attribute's default, declaring the attribute if this layer has no spec for it yet
-/// (an existing spec keeps its declaration: openusd refuses to re-declare).
-fn set_default(
-    data: &mut dyn sdf::AbstractData,
+/// The pool (with its extent and display widths) and the spline indices.
+fn write_geometry(
+    s: &mut Specs<'_, '_>,
     prim: &str,
-    name: &str,
-    ty: &str,
-    variability: Variability,
-    value: Value,
-) -> Result<(), sdf::AuthoringError> {
-    let path = sdf::Path::new(&prop_path(prim, name))?;
-    if data.spec_type(&path) != Some(sdf::SpecType::Attribute) {
-        AttributeSpecMut::new(&mut *data, path.clone(), ty, variability, false)?;
+    spec: &CurvenetSpec,
+) -> Result<(), AuthoringError> {
+    let vec3f = |v: &[Vec3]| Value::Vec3fVec(v.iter().copied().map(to_gf_vec3f).collect());
+    if let Some(points) = &spec.points {
+        s.attribute(prim, POINTS, "point3f[]")?
+            .set_default(vec3f(points))?;
+        let extent = curvenet_geom::Aabb::from_points(points).to_extent();
+        s.attribute(prim, EXTENT, "float3[]")?
+            .set_default(vec3f(&extent))?;
     }
-    data.set_field(&path, FieldKey::Default.as_str(), value);
+    if let Some(widths) = &spec.widths {
+        s.attribute(prim, WIDTHS, "float[]")?
+            .set_default(Value::FloatVec(widths.clone()))?
+            .set_metadata(INTERPOLATION, Value::token(VERTEX));
+    }
+    if let Some(indices) = &spec.spline_indices {
+        s.attribute(prim, SPLINE_INDICES, "int[]")?
+            .set_default(Value::IntVec(indices.clone()))?;
+    }
     Ok(())
 }
 
-fn set_attr(
-    data: &mut dyn sdf::AbstractData,
+/// The uniform token settings and the surface relationship.
+fn write_settings(
+    s: &mut Specs<'_, '_>,
     prim: &str,
-    name: &str,
-    ty: &str,
-    value: Value,
-) -> Result<(), sdf::AuthoringError> {
-    set_default(data, prim, name, ty, Variability::Varying, value)
-}
-
-fn set_uniform(
-    data: &mut dyn sdf::AbstractData,
-    prim: &str,
-    name: &str,
-    ty: &str,
-    value: Value,
-) -> Result<(), sdf::AuthoringError> {
-    set_default(data, prim, name, ty, Variability::Uniform, value)
-}
-
-fn set_field(data: &mut dyn sdf::AbstractData, prim: &str, name: &str, field: &str, value: Value) {
-    if let Ok(path) = sdf::Path::new(&prop_path(prim, name)) {
-        data.set_field(&path, field, value);
-    }
-}
-
-fn set_rel(
-    data: &mut dyn sdf::AbstractData,
-    prim: &str,
-    name: &str,
-    targets: &[&str],
-) -> Result<(), sdf::AuthoringError> {
-    let path = sdf::Path::new(&prop_path(prim, name))?;
-    if data.spec_type(&path) != Some(sdf::SpecType::Relationship) {
-        RelationshipSpecMut::new(&mut *data, path.clone(), Variability::Uniform, false)?;
-    }
-    let targets: Vec<sdf::Path> = targets
-        .iter()
-        .map(|t| sdf::Path::new(t))
-        .collect::<Result<_, _>>()?;
-    data.set_field(
-        &path,
-        FieldKey::TargetPaths.as_str(),
-        Value::PathListOp(sdf::PathListOp::explicit(targets)),
-    );
-    Ok(())
-}
-
-fn api_schemas(data: &dyn sdf::AbstractData, prim: &str) -> TokenListOp {
-    sdf::Path::new(prim)
-        .ok()
-        .and_then(|p| {
-            data.try_field(&p, FieldKey::ApiSchemas.as_str())
-                .ok()
-                .flatten()
-                .map(|v| v.into_owned())
-        })
-        .and_then(|v| match v {
-            Value::TokenListOp(op) => Some(op),
-            _ => None,
-        })
-        .unwrap_or_default()
-}
-
-fn set_api_schemas(data: &mut dyn sdf::AbstractData, prim: &str, op: TokenListOp) {
-    if let Ok(p) = sdf::Path::new(prim) {
-        data.set_field(&p, FieldKey::ApiSchemas.as_str(), Value::TokenListOp(op));
-    }
-}
-
-fn write_binding(
-    data: &mut dyn sdf::AbstractData,
-    prim: &str,
-    b: &BindingSpec,
-) -> Result<(), sdf::AuthoringError> {
-    let mut op = api_schemas(data, prim);
-    let api = Token::new("SkelBindingAPI");
-    op.deleted_items.retain(|t| *t != api);
-    let listed = op.prepended_items.contains(&api)
-        || op.explicit_items.contains(&api)
-        || op.appended_items.contains(&api);
-    if !listed {
-        if op.explicit {
-            op.explicit_items.push(api);
-        } else {
-            op.prepended_items.push(api);
+    spec: &CurvenetSpec,
+) -> Result<(), AuthoringError> {
+    for (name, token) in [
+        (BASIS, &spec.basis),
+        (DEFORMER, &spec.deformer),
+        (REST_POSE, &spec.rest_pose),
+    ] {
+        if let Some(token) = token {
+            s.uniform(prim, name, "token")?
+                .set_default(Value::token(token.as_str()))?;
         }
     }
-    set_api_schemas(data, prim, op);
-    set_rel(data, prim, "skel:skeleton", &[b.skeleton.as_str()])?;
-    let joints: Vec<Token> = b.joints.iter().map(|j| Token::from(j.clone())).collect();
-    set_uniform(
-        data,
-        prim,
-        "skel:joints",
-        "token[]",
-        Value::TokenVec(joints),
-    )?;
-    for (name, ty, value) in [
-        (JI, "int[]", Value::IntVec(b.indices.clone())),
-        (JW, "float[]", Value::FloatVec(b.weights.clone())),
-    ] {
-        set_attr(data, prim, name, ty, value)?;
-        set_field(data, prim, name, "interpolation", Value::token("vertex"));
-        set_field(
-            data,
-            prim,
-            name,
-            "elementSize",
-            Value::Int(b.element_size as i32),
-        );
-    }
-    let identity = openusd::gf::Matrix4d::IDENTITY;
-    let gbt = sdf::Path::new(&prop_path(prim, "primvars:skel:geomBindTransform"))?;
-    if data.spec_type(&gbt) != Some(sdf::SpecType::Attribute) {
-        set_attr(
-            data,
-            prim,
-            "primvars:skel:geomBindTransform",
-            "matrix4d",
-            Value::Matrix4d(identity),
-        )?;
+    if let Some(surface) = &spec.surface {
+        s.set_targets(prim, SURFACE, &[surface.as_str()])?;
     }
     Ok(())
 }
 
-fn unbind_api(data: &mut dyn sdf::AbstractData, prim: &str) {
-    let mut op = api_schemas(data, prim);
-    let api = Token::new("SkelBindingAPI");
-    op.prepended_items.retain(|t| *t != api);
-    op.appended_items.retain(|t| *t != api);
-    op.explicit_items.retain(|t| *t != api);
-    op.added_items.retain(|t| *t != api);
-    if !op.explicit && !op.deleted_items.contains(&api) {
-        // A weaker layer may apply it; delete it there too.
-        op.deleted_items.push(api);
+/// SkelBindingAPI applied and the binding authored; an existing geomBindTransform is kept (it
+/// may be the rigger's), a new one is the identity.
+fn write_binding(s: &mut Specs<'_, '_>, prim: &str, b: &BindingSpec) -> Result<(), AuthoringError> {
+    s.apply_api(prim, SKEL_BINDING_API)?;
+    s.set_targets(prim, SKEL_SKELETON, &[b.skeleton.as_str()])?;
+    let joints: Vec<Token> = b.joints.iter().map(|j| Token::from(j.clone())).collect();
+    s.uniform(prim, SKEL_JOINTS, "token[]")?
+        .set_default(Value::TokenVec(joints))?;
+    for (name, ty, value) in [
+        (JOINT_INDICES, "int[]", Value::IntVec(b.indices.clone())),
+        (JOINT_WEIGHTS, "float[]", Value::FloatVec(b.weights.clone())),
+    ] {
+        s.attribute(prim, name, ty)?
+            .set_default(value)?
+            .set_metadata(INTERPOLATION, Value::token(VERTEX))
+            .set_metadata(ELEMENT_SIZE, Value::Int(b.element_size as i32));
     }
-    set_api_schemas(data, prim, op);
+    if !s.has_attribute(prim, GEOM_BIND_TRANSFORM)? {
+        s.attribute(prim, GEOM_BIND_TRANSFORM, "matrix4d")?
+            .set_default(Value::Matrix4d(openusd::gf::Matrix4d::IDENTITY))?;
+    }
+    Ok(())
 }
+
+fn remove_binding(s: &mut Specs<'_, '_>, prim: &str) -> Result<(), AuthoringError> {
+    s.remove_api(prim, SKEL_BINDING_API)?;
+    for name in BINDING_PROPERTIES {
+        s.remove_property(prim, name)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests;

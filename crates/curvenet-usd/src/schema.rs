@@ -90,6 +90,7 @@ pub fn allowed_tokens(type_name: &str, property: &str) -> Vec<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use curvenet_model::Param;
 
     const PLUG_INFO: &str = include_str!("../../../usd_plugin/curvenet/resources/plugInfo.json");
 
@@ -118,38 +119,49 @@ mod tests {
         ));
     }
 
+    /// `p`'s value on `c`, as the schema would hold it.
+    fn model_value(c: &curvenet_model::Curvenet, p: Param) -> Value {
+        use crate::tokens::UsdToken;
+        match p {
+            Param::Points | Param::SplineIndices => Value::IntVec(Vec::new()),
+            Param::Basis => Value::token(c.basis.token()),
+            Param::Deformer => Value::token(c.deformer.token()),
+            Param::RestPose => Value::token(c.rest_pose.token()),
+            Param::SamplesPerSpline => Value::Int(c.samples_per_spline),
+            Param::Order => Value::Int(c.order),
+            Param::Envelope => Value::Float(c.envelope),
+            Param::SurfaceTolerance => Value::Float(c.surface_tolerance),
+            Param::ProfileDropoffDistance => Value::Float(c.profile.dropoff_distance),
+            Param::WireDropoffDistance => Value::Float(c.wire.dropoff_distance),
+            Param::WireSplineDropoffDistances => {
+                Value::FloatVec(c.wire.spline_dropoff_distances.clone())
+            }
+            Param::WireScale => Value::Float(c.wire.scale),
+            Param::WireSplineScales => Value::FloatVec(c.wire.spline_scales.clone()),
+            Param::WireRotation => Value::Float(c.wire.rotation),
+            Param::WireTension => Value::Float(c.wire.tension),
+            Param::WireCrossingEffect => Value::Float(c.wire.crossing_effect),
+            Param::WireLocalInfluence => Value::Float(c.wire.local_influence),
+        }
+    }
+
+    /// Every parameter names a property the schema declares, and where the schema has a
+    /// fallback, `Curvenet::new` holds it; arrays have none and start empty.
     #[test]
     fn a_new_curvenet_holds_the_schema_fallbacks() {
         let c = curvenet_model::Curvenet::new(curvenet_model::Basis::Bezier);
-        let f = |name: &str| match fallback(CURVENET, name) {
-            Some(Value::Float(v)) => v,
-            other => panic!("{name}: {other:?}"),
-        };
-        assert_eq!(
-            fallback(CURVENET, "curvenet:samplesPerSpline"),
-            Some(Value::Int(c.samples_per_spline))
-        );
-        assert_eq!(
-            fallback(CURVENET, "curvenet:order"),
-            Some(Value::Int(c.order))
-        );
-        assert_eq!(f("curvenet:envelope"), c.envelope);
-        assert_eq!(f("curvenet:surfaceTolerance"), c.surface_tolerance);
-        assert_eq!(f("curvenet:wire:dropoffDistance"), c.wire.dropoff_distance);
-        assert_eq!(f("curvenet:wire:scale"), c.wire.scale);
-        assert_eq!(f("curvenet:wire:rotation"), c.wire.rotation);
-        assert_eq!(f("curvenet:wire:tension"), c.wire.tension);
-        assert_eq!(f("curvenet:wire:crossingEffect"), c.wire.crossing_effect);
-        assert_eq!(f("curvenet:wire:localInfluence"), c.wire.local_influence);
-        for (name, token) in [
-            ("curvenet:deformer", "profile"),
-            ("curvenet:restPose", "projection"),
-            ("curvenet:basis", "bezier"),
-        ] {
+        for p in Param::ALL {
+            let name = crate::tokens::param_property(p);
             assert!(
-                matches!(fallback(CURVENET, name), Some(Value::Token(t)) if t.as_str() == token),
-                "{name}"
+                field(CURVENET, name, "typeName").is_some(),
+                "{p:?}: {name} is not declared on Curvenet"
             );
+            match (fallback(CURVENET, name), model_value(&c, p)) {
+                (Some(f), v) => assert_eq!(f, v, "{p:?}: {name}"),
+                (None, Value::IntVec(v)) => assert!(v.is_empty(), "{p:?}"),
+                (None, Value::FloatVec(v)) => assert!(v.is_empty(), "{p:?}"),
+                (None, v) => panic!("{p:?}: {name} has no fallback, the model has {v:?}"),
+            }
         }
     }
 

@@ -10,18 +10,32 @@ use std::path::{Path, PathBuf};
 pub fn save_layer_atomic(layer: &sdf::Layer, path: &Path) -> Result<(), UsdError> {
     let (dir, ext) = check_output(path)?;
     let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("layer");
-    let tmp = tempfile::Builder::new()
-        .prefix(&format!(".{name}."))
-        .suffix(&format!(".{ext}"))
-        .tempfile_in(&dir)
-        .map_err(|e| {
-            UsdError::file(
-                path,
-                format!("cannot create a temporary file in {}: {e}", dir.display()),
-            )
-        })?;
+    let kept = std::fs::metadata(path).ok().map(|m| m.permissions());
+    let (prefix, suffix) = (format!(".{name}."), format!(".{ext}"));
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(&suffix);
+    // tempfile's default mode is 0600 (private scratch files), and the rename would carry it
+    // over: bakes and rig layers unreadable to render nodes and colleagues running as other
+    // users. 0666 goes through the umask like any program's new file; a rewritten file then gets
+    // its own mode back.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let tmp = builder.tempfile_in(&dir).map_err(|e| {
+        UsdError::file(
+            path,
+            format!("cannot create a temporary file in {}: {e}", dir.display()),
+        )
+    })?;
     write_layer(layer, tmp.as_file(), ext)
         .map_err(|e| UsdError::file(path, format!("cannot write: {e}")))?;
+    if let Some(mode) = kept {
+        tmp.as_file().set_permissions(mode).map_err(|e| {
+            UsdError::file(path, format!("cannot keep the file's permissions: {e}"))
+        })?;
+    }
     tmp.persist(path).map_err(|e| {
         UsdError::file(
             path,
@@ -67,4 +81,32 @@ fn write_layer(layer: &sdf::Layer, file: &std::fs::File, ext: &str) -> Result<()
         _ => openusd::usdc::CrateWriter::write(layer.data(), &mut w).map_err(|e| e.to_string())?,
     }
     w.flush().map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+#[cfg(unix)]
+mod tests {
+    use super::*;
+    use std::os::unix::fs::PermissionsExt;
+
+    fn mode(p: &Path) -> u32 {
+        std::fs::metadata(p).unwrap().permissions().mode() & 0o777
+    }
+
+    /// A new layer gets the mode any new file gets here (the umask's), not tempfile's 0600; a
+    /// rewritten layer keeps the mode it had.
+    #[test]
+    fn new_layers_follow_the_umask_and_rewrites_keep_their_mode() {
+        let dir = tempfile::tempdir().unwrap();
+        let plain = dir.path().join("plain.txt");
+        std::fs::File::create(&plain).unwrap();
+        let layer = sdf::Layer::new_anonymous("t.usda");
+        let out = dir.path().join("new.usda");
+        save_layer_atomic(&layer, &out).unwrap();
+        assert_eq!(mode(&out), mode(&plain));
+
+        std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o640)).unwrap();
+        save_layer_atomic(&layer, &out).unwrap();
+        assert_eq!(mode(&out), 0o640);
+    }
 }

@@ -1,12 +1,12 @@
-//! The authoring subcommands: each opens a session on a stage, runs one operation of
-//! `curvenet-author` on the curvenet, and writes the result into the edit layer (or, with
-//! `--dry-run`, prints what it would write).
+//! The authoring subcommands: each reads its arguments into a `curvenet_session::Op`, opens a
+//! session on the stage, applies the operation and writes the result into the edit layer (or,
+//! with `--dry-run`, prints what it would write).
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
-use curvenet_author::{HandleSizing, Options, Plane, SnapTolerance, SplitAt};
-use curvenet_edit::{Loaded, Session};
+use curvenet_author::{HandleSizing, Options, SnapTolerance};
 use curvenet_model::Basis;
+use curvenet_session::{Op, OpOutcome, Session, SplitPoint};
 use glam::Vec3;
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -256,151 +256,98 @@ pub fn run(cmd: EditCommand) -> Result<ExitCode> {
         | EditCommand::Bind { common, .. }
         | EditCommand::Unbind { common, .. } => common,
     };
+    // Arguments are read before the session opens, so a typo costs no stage read.
+    let op = to_op(&cmd, common)?;
     let mut session = Session::open(&common.stage, common.layer.as_deref())?;
-    let stage = common.stage.clone();
-    let fail = |loaded: &Loaded, e| anyhow::Error::new(loaded.author_error(&stage, e));
-    let (loaded, result) = match &cmd {
-        EditCommand::DeleteNet { common } => {
-            let removed = session.delete(&common.curvenet)?;
-            if !removed {
-                bail!(
-                    "{}: {}: the edit layer {} has no spec for it",
-                    common.stage.display(),
-                    common.curvenet,
-                    session.layer_path().display()
-                );
-            }
-            return finish(
-                &mut session,
-                common,
-                None,
-                json!({"deleted": common.curvenet}),
-            );
-        }
+    let outcome = session.apply(&op)?;
+    finish(&mut session, common, &outcome)
+}
+
+/// The verb's arguments as the session's operation.
+fn to_op(cmd: &EditCommand, common: &Common) -> Result<Op> {
+    let curvenet = common.curvenet.clone();
+    Ok(match cmd {
+        EditCommand::DeleteNet { .. } => Op::Delete { curvenet },
         EditCommand::Create {
-            common,
             mesh,
             basis,
             deformer,
             rest_pose,
-        } => {
-            let basis = if basis == "catmullRom" {
+            ..
+        } => Op::Create {
+            curvenet,
+            mesh: mesh.clone(),
+            basis: if basis == "catmullRom" {
                 Basis::CatmullRom
             } else {
                 Basis::Bezier
-            };
-            let mut loaded = session.create(&common.curvenet, mesh, basis)?;
-            loaded.deformer = deformer.clone();
-            loaded.rest_pose = rest_pose.clone();
-            (loaded, json!({"created": common.curvenet, "mesh": mesh}))
-        }
+            },
+            deformer: deformer.clone(),
+            rest_pose: rest_pose.clone(),
+        },
         EditCommand::Draw {
-            common,
             from,
             to,
             strokes,
             options,
+            ..
         } => {
-            let mut loaded = session.load(&common.curvenet)?;
-            let world: Vec<(Vec3, Vec3)> = match (from, to, strokes) {
+            let strokes = match (from, to, strokes) {
                 (Some(a), Some(b), None) => vec![(vec3(a, "from")?, vec3(b, "to")?)],
                 (None, None, Some(file)) => read_strokes(file)?,
                 _ => bail!("draw needs either --from and --to, or --strokes FILE"),
             };
-            let local: Vec<(Vec3, Vec3)> = world
-                .iter()
-                .map(|&(a, b)| (loaded.to_local(a), loaded.to_local(b)))
-                .collect();
-            let opts = draw_options(options)?;
-            let surface = loaded.surface.clone();
-            let splines = loaded
-                .net
-                .draw(&surface, &local, &opts)
-                .map_err(|e| fail(&loaded, e))?;
-            (loaded, json!({"drawn": splines}))
+            Op::Draw {
+                curvenet,
+                strokes,
+                options: draw_options(options)?,
+            }
         }
         EditCommand::Split {
             spline, at, near, ..
-        } => {
-            let mut loaded = session.load(&common.curvenet)?;
-            let how = match (at, near) {
-                (Some(t), None) => SplitAt::Parameter(*t),
-                (None, Some(p)) => SplitAt::NearestTo(loaded.to_local(vec3(p, "near")?)),
+        } => Op::Split {
+            curvenet,
+            spline: *spline,
+            at: match (at, near) {
+                (Some(t), None) => SplitPoint::Parameter(*t),
+                (None, Some(p)) => SplitPoint::Near(vec3(p, "near")?),
                 _ => bail!("split needs --at T or --near X,Y,Z"),
-            };
-            let surface = loaded.surface.clone();
-            let s = loaded
-                .net
-                .split(Some(&surface), *spline, how)
-                .map_err(|e| fail(&loaded, e))?;
-            (
-                loaded,
-                json!({"knot": s.knot, "first": s.first, "second": s.second, "t": s.t}),
-            )
-        }
-        EditCommand::DeleteSpline { spline, .. } => {
-            let mut loaded = session.load(&common.curvenet)?;
-            loaded
-                .net
-                .delete_splines(spline)
-                .map_err(|e| fail(&loaded, e))?;
-            (loaded, json!({"deletedSplines": spline}))
-        }
-        EditCommand::Merge { knots, .. } => {
-            let mut loaded = session.load(&common.curvenet)?;
-            let surface = loaded.surface.clone();
-            let m = loaded
-                .net
-                .merge_knots(&surface, knots)
-                .map_err(|e| fail(&loaded, e))?;
-            (loaded, json!({"knot": m.knot}))
-        }
-        EditCommand::Separate { knot, .. } => {
-            let mut loaded = session.load(&common.curvenet)?;
-            let copies = loaded
-                .net
-                .separate_knot(*knot)
-                .map_err(|e| fail(&loaded, e))?;
-            (loaded, json!({"knots": copies}))
-        }
-        EditCommand::Slide { knot, by, .. } => {
-            let mut loaded = session.load(&common.curvenet)?;
-            let offset = loaded.vector_to_local(vec3(by, "by")?);
-            let surface = loaded.surface.clone();
-            let at = loaded
-                .net
-                .slide_knot(&surface, *knot, offset)
-                .map_err(|e| fail(&loaded, e))?;
-            (
-                loaded,
-                json!({"knot": knot, "position": at.position.to_array()}),
-            )
-        }
+            },
+        },
+        EditCommand::DeleteSpline { spline, .. } => Op::DeleteSpline {
+            curvenet,
+            splines: spline.clone(),
+        },
+        EditCommand::Merge { knots, .. } => Op::Merge {
+            curvenet,
+            knots: knots.clone(),
+        },
+        EditCommand::Separate { knot, .. } => Op::Separate {
+            curvenet,
+            knot: *knot,
+        },
+        EditCommand::Slide { knot, by, .. } => Op::Slide {
+            curvenet,
+            knot: *knot,
+            by: vec3(by, "by")?,
+        },
         EditCommand::Mirror {
             splines,
             normal,
             point,
             ..
-        } => {
-            let mut loaded = session.load(&common.curvenet)?;
-            let surface = loaded.surface.clone();
-            let plane = match (normal, point) {
-                (Some(n), Some(p)) => {
-                    let n = loaded.vector_to_local(vec3(n, "normal")?);
-                    let p = loaded.to_local(vec3(p, "point")?);
-                    Plane::new(n, p).map_err(|e| fail(&loaded, e))?
-                }
-                _ => Plane::character(&surface),
-            };
-            let m = loaded
-                .net
-                .mirror_splines(&surface, &plane, splines.as_deref(), &Options::default())
-                .map_err(|e| fail(&loaded, e))?;
-            (loaded, json!({"pairs": m.pairs}))
-        }
-        EditCommand::Bind { knots, joints, .. } => {
-            let mut loaded = session.load(&common.curvenet)?;
-            let parsed: Vec<(String, f32)> = joints
+        } => Op::Mirror {
+            curvenet,
+            splines: splines.clone(),
+            plane: match (normal, point) {
+                (Some(n), Some(p)) => Some((vec3(n, "normal")?, vec3(p, "point")?)),
+                _ => None,
+            },
+        },
+        EditCommand::Bind { knots, joints, .. } => Op::Bind {
+            curvenet,
+            knots: knots.clone(),
+            joints: joints
                 .iter()
                 .map(|j| match j.rsplit_once('=') {
                     Some((name, w)) => w
@@ -409,43 +356,21 @@ pub fn run(cmd: EditCommand) -> Result<ExitCode> {
                         .with_context(|| format!("--joint {j}: the weight is not a number")),
                     None => Ok((j.clone(), 1.0)),
                 })
-                .collect::<Result<_>>()?;
-            let refs: Vec<(&str, f32)> = parsed.iter().map(|(n, w)| (n.as_str(), *w)).collect();
-            loaded
-                .net
-                .bind_knots(knots, &refs)
-                .map_err(|e| fail(&loaded, e))?;
-            (loaded, json!({"bound": knots, "joints": parsed}))
-        }
-        EditCommand::Unbind { knots, joints, .. } => {
-            let mut loaded = session.load(&common.curvenet)?;
-            let names: Vec<&str> = joints.iter().map(String::as_str).collect();
-            let which = (!names.is_empty()).then_some(names.as_slice());
-            loaded
-                .net
-                .unbind_knots(knots, which)
-                .map_err(|e| fail(&loaded, e))?;
-            (loaded, json!({"unbound": knots}))
-        }
-    };
-    session.store(&loaded)?;
-    finish(&mut session, common, Some(&loaded), result)
+                .collect::<Result<_>>()?,
+        },
+        EditCommand::Unbind { knots, joints, .. } => Op::Unbind {
+            curvenet,
+            knots: knots.clone(),
+            joints: joints.clone(),
+        },
+    })
 }
 
-fn finish(
-    session: &mut Session,
-    common: &Common,
-    loaded: Option<&Loaded>,
-    mut result: serde_json::Value,
-) -> Result<ExitCode> {
+fn finish(session: &mut Session, common: &Common, outcome: &OpOutcome) -> Result<ExitCode> {
     for w in session.take_warnings() {
         eprintln!("curvenet: warning: {w}");
     }
-    if let (Some(l), Some(obj)) = (loaded, result.as_object_mut()) {
-        obj.insert("splines".into(), json!(l.net.num_splines()));
-        obj.insert("controlPoints".into(), json!(l.net.num_points()));
-        obj.insert("knots".into(), json!(l.net.knots().len()));
-    }
+    let mut result = outcome.to_json();
     let written = if common.dry_run {
         Vec::new()
     } else {
@@ -473,12 +398,10 @@ fn finish(
         );
         print!("{}", session.pending_diff()?);
     } else {
-        let summary = loaded.map_or(String::new(), |l| {
+        let summary = outcome.counts.map_or(String::new(), |c| {
             format!(
                 ": {} splines, {} knots, {} control points",
-                l.net.num_splines(),
-                l.net.knots().len(),
-                l.net.num_points()
+                c.splines, c.knots, c.control_points
             )
         });
         println!("{}{summary}; wrote {}", common.curvenet, written.join(", "));

@@ -1,6 +1,7 @@
 //! `curvenet info`: what a stage holds, in rigging terms.
 
 use anyhow::Result;
+use curvenet_model::Scene;
 use curvenet_usd::StageReader;
 use serde_json::json;
 use std::path::Path;
@@ -11,68 +12,8 @@ pub fn run(stage: &Path, as_json: bool) -> Result<ExitCode> {
     let mut reader = StageReader::open(stage)?;
     let scene = &reader.read_scene()?;
     let frames = curvenet_eval::default_frames(&reader, scene)?;
-    let meshes: Vec<_> = scene
-        .meshes
-        .iter()
-        .map(|m| {
-            json!({
-                "path": m.path,
-                "points": m.mesh.points.len(),
-                "faces": m.mesh.num_faces(),
-                "subdivisionScheme": m.subdivision,
-                "skeleton": m.binding.as_ref().map(|b| &scene.skeletons[b.skeleton].path),
-                "influencesPerPoint": m.binding.as_ref().map(|b| b.influences.per_point()),
-                "rigid": m.binding.as_ref().map(|b| b.influences.is_rigid()),
-                "curvenets": scene.curvenets_on(&m.path).iter().map(|&c| &scene.curvenets[c].path).collect::<Vec<_>>(),
-            })
-        })
-        .collect();
-    let skeletons: Vec<_> = scene
-        .skeletons
-        .iter()
-        .map(|s| json!({"path": s.path, "joints": s.skeleton.len(), "animation": s.animation.map(|a| &scene.animations[a].path)}))
-        .collect();
-    let animations: Vec<_> = scene
-        .animations
-        .iter()
-        .map(|a| json!({"path": a.path, "joints": a.joints.len()}))
-        .collect();
-    let curvenets: Vec<_> = scene
-        .curvenets
-        .iter()
-        .map(|c| {
-            json!({
-                "path": c.path,
-                "surface": c.surface,
-                "controlPoints": c.curvenet.points.len(),
-                "splines": c.curvenet.splines.len(),
-                "knots": c.curvenet.knots().len(),
-                "knotIndices": c.curvenet.knots(),
-                "knotPositions": c.curvenet.knots().iter().map(|&k| c.curvenet.points[k as usize].to_array()).collect::<Vec<_>>(),
-                "skeleton": c.binding.as_ref().map(|b| &scene.skeletons[b.skeleton].path),
-                "settings": c.curvenet,
-            })
-        })
-        .collect();
-    let adjustments: Vec<_> = scene
-        .adjustments
-        .iter()
-        .map(|a| json!({"path": a.path, "curvenet": scene.curvenets[a.curvenet].path, "knot": a.knot}))
-        .collect();
-    let report = json!({
-        "stage": stage.display().to_string(),
-        "upAxis": scene.up_axis,
-        "metersPerUnit": scene.meters_per_unit,
-        "timeCodesPerSecond": scene.time.time_codes_per_second,
-        "framesPerSecond": scene.time.frames_per_second,
-        "frameRange": frames.first().map(|f| [*f, *frames.last().unwrap_or(f)]),
-        "meshes": meshes,
-        "skeletons": skeletons,
-        "animations": animations,
-        "curvenets": curvenets,
-        "adjustments": adjustments,
-    });
     if as_json {
+        let report = report(stage, &reader, scene)?;
         println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(ExitCode::SUCCESS);
     }
@@ -135,4 +76,76 @@ pub fn run(stage: &Path, as_json: bool) -> Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// What `info --json` prints: the stage's meshes, skeletons, animations, curvenets (every
+/// setting, schema fallbacks included), adjustments and frame range. Also the Python `Stage`'s.
+pub fn report(
+    stage: &Path,
+    reader: &StageReader,
+    scene: &Scene,
+) -> Result<serde_json::Value, curvenet_usd::UsdError> {
+    let frames = curvenet_eval::default_frames(reader, scene)?;
+    let meshes: Vec<_> = scene
+        .meshes
+        .iter()
+        .map(|m| {
+            json!({
+                "path": m.path,
+                "points": m.mesh.points.len(),
+                "faces": m.mesh.num_faces(),
+                "subdivisionScheme": curvenet_usd::tokens::UsdToken::token(m.subdivision),
+                "skeleton": m.binding.as_ref().map(|b| &scene.skeletons[b.skeleton].path),
+                "influencesPerPoint": m.binding.as_ref().map(|b| b.influences.per_point()),
+                "rigid": m.binding.as_ref().map(|b| b.influences.is_rigid()),
+                "curvenets": scene.curvenets_on(&m.path).iter().map(|&c| &scene.curvenets[c].path).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let skeletons: Vec<_> = scene
+        .skeletons
+        .iter()
+        .map(|s| json!({"path": s.path, "joints": s.skeleton.len(), "animation": s.animation.map(|a| &scene.animations[a].path)}))
+        .collect();
+    let animations: Vec<_> = scene
+        .animations
+        .iter()
+        .map(|a| json!({"path": a.path, "joints": a.joints.len()}))
+        .collect();
+    let curvenets: Vec<_> = scene
+        .curvenets
+        .iter()
+        .map(|c| {
+            json!({
+                "path": c.path,
+                "surface": c.surface,
+                "controlPoints": c.curvenet.points.len(),
+                "splines": c.curvenet.splines.len(),
+                "knots": c.curvenet.knots().len(),
+                "knotIndices": c.curvenet.knots(),
+                "knotPositions": c.curvenet.knots().iter().map(|&k| c.curvenet.points[k as usize].to_array()).collect::<Vec<_>>(),
+                "skeleton": c.binding.as_ref().map(|b| &scene.skeletons[b.skeleton].path),
+                "settings": c.curvenet,
+            })
+        })
+        .collect();
+    let adjustments: Vec<_> = scene
+        .adjustments
+        .iter()
+        .map(|a| json!({"path": a.path, "curvenet": scene.curvenets[a.curvenet].path, "knot": a.knot}))
+        .collect();
+    let report = json!({
+        "stage": stage.display().to_string(),
+        "upAxis": scene.up_axis,
+        "metersPerUnit": scene.meters_per_unit,
+        "timeCodesPerSecond": scene.time.time_codes_per_second,
+        "framesPerSecond": scene.time.frames_per_second,
+        "frameRange": frames.first().map(|f| [*f, *frames.last().unwrap_or(f)]),
+        "meshes": meshes,
+        "skeletons": skeletons,
+        "animations": animations,
+        "curvenets": curvenets,
+        "adjustments": adjustments,
+    });
+    Ok(report)
 }

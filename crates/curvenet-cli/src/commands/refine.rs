@@ -50,7 +50,7 @@ pub fn run(
         return Ok(ExitCode::from(2));
     }
     let start = Instant::now();
-    let report = curvenet_usd::refine::refine_stage(stage, output, level, meshes)?;
+    let report = curvenet_eval::refine::refine_stage(stage, output, level, meshes)?;
     let seconds = start.elapsed().as_secs_f64();
     for w in &report.warnings {
         eprintln!("curvenet: warning: {w}");

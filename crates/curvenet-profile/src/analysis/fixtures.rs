@@ -44,6 +44,22 @@ pub(crate) fn net(points: Vec<Vec3>, splines: Vec<[u32; 4]>) -> Curvenet {
     cn
 }
 
+/// A line from (−1, 0, 0) to (1, 0, 0) through knot 0 at the origin, with a loop on knot 0
+/// (leaving up-right, through (0, 2, 0), back up-left): splines 0 and 1 the line, 2 and 3 the
+/// loop.
+pub(crate) fn looped() -> NetBuilder {
+    let mut b = NetBuilder::default();
+    let x = b.knot(Vec3::ZERO);
+    let left = b.knot(Vec3::new(-1.0, 0.0, 0.0));
+    let right = b.knot(Vec3::new(1.0, 0.0, 0.0));
+    let top = b.knot(Vec3::new(0.0, 2.0, 0.0));
+    b.line(left, x);
+    b.line(x, right);
+    b.curve(x, Vec3::new(0.5, 0.5, 0.0), Vec3::new(0.5, 1.5, 0.0), top);
+    b.curve(top, Vec3::new(-0.5, 1.5, 0.0), Vec3::new(-0.5, 0.5, 0.0), x);
+    b
+}
+
 /// The plane's normal, for every knot.
 pub(crate) fn up(_: u32, _: Vec3) -> Option<Vec3> {
     Some(Vec3::Z)

@@ -1,4 +1,4 @@
-use super::fixtures::{net, star, up, NetBuilder};
+use super::fixtures::{looped, net, star, up, NetBuilder};
 use super::*;
 
 fn curve_of_spline(t: &Topology, s: usize) -> (usize, &Curve) {
@@ -141,17 +141,8 @@ fn chain_between_two_anchors_is_one_isolated_curve() {
 
 #[test]
 fn loop_attached_to_a_line_gives_two_spokes_of_one_curve() {
-    let mut b = NetBuilder::default();
-    let x = b.knot(Vec3::ZERO);
-    let left = b.knot(Vec3::new(-1.0, 0.0, 0.0));
-    let right = b.knot(Vec3::new(1.0, 0.0, 0.0));
-    let top = b.knot(Vec3::new(0.0, 2.0, 0.0));
-    b.line(left, x);
-    b.line(x, right);
-    // The loop leaves x up-right and comes back up-left.
-    b.curve(x, Vec3::new(0.5, 0.5, 0.0), Vec3::new(0.5, 1.5, 0.0), top);
-    b.curve(top, Vec3::new(-0.5, 1.5, 0.0), Vec3::new(-0.5, 0.5, 0.0), x);
-    let cn = b.build();
+    let cn = looped().build();
+    let x = 0; // the loop's knot
     let t = analyse(&cn, up).unwrap();
     assert_eq!(t.intersections.len(), 1);
     assert_eq!(t.knots[0].valence, 4);

@@ -6,6 +6,7 @@
 use super::corners::{Key, Proto, Value};
 use super::geom::{edge_key, FaceGeom, Frame};
 use super::{Crossing, CutError, End, Piece, Points, SurfaceLocation};
+use crate::union_find::UnionFind;
 use glam::{DVec2, DVec3};
 use std::collections::HashMap;
 use std::f64::consts::TAU;
@@ -74,11 +75,8 @@ impl Graph<'_> {
         }
     }
 
-    fn node(&self, i: usize) -> Result<Node, CutError> {
-        self.nodes
-            .get(i)
-            .copied()
-            .ok_or(self.err("node out of range"))
+    fn node(&self, i: usize) -> Node {
+        self.nodes[i]
     }
 
     fn add(&mut self, key: Key, p3: DVec3) -> usize {
@@ -92,27 +90,18 @@ impl Graph<'_> {
     }
 
     /// The node key of a curve point.
-    fn key_of(&self, id: usize) -> Result<(Key, DVec3), CutError> {
-        let p = self
-            .input
-            .points
-            .get(id)
-            .ok_or(self.err("curve point out of range"))?;
-        Ok(match p.location {
+    fn key_of(&self, id: usize) -> (Key, DVec3) {
+        let p = self.input.points.get(id);
+        match p.location {
             SurfaceLocation::Vertex(v) => (Key::Vertex(v), p.position),
             _ => (Key::Point(id), p.position),
-        })
+        }
     }
 
     /// The node of a piece's end (points on the boundary are already there).
-    fn end_node(&mut self, end: End) -> Result<usize, CutError> {
-        let id = self
-            .input
-            .points
-            .of_end(end)
-            .ok_or(self.err("a curve end without a point"))?;
-        let (key, p3) = self.key_of(id)?;
-        Ok(self.add(key, p3))
+    fn end_node(&mut self, end: End) -> usize {
+        let (key, p3) = self.key_of(self.input.points.of_end(end));
+        self.add(key, p3)
     }
 
     fn end_sample(end: End) -> Option<usize> {
@@ -123,40 +112,22 @@ impl Graph<'_> {
     }
 
     /// The value at an end of a curve halfedge, on `side`.
-    fn value(&self, end: End, side: u32) -> Result<Value, CutError> {
+    fn value(&self, end: End, side: u32) -> Value {
         match end {
             End::Sample(k) => {
                 let c = 2 * k as u32 + side;
-                Ok(Value { a: c, b: c, t: 0.0 })
+                Value { a: c, b: c, t: 0.0 }
             }
             End::Crossing(c) => {
-                let x = self
-                    .input
-                    .crossings
-                    .get(c)
-                    .ok_or(self.err("crossing out of range"))?;
-                Ok(Value {
+                let x = &self.input.crossings[c];
+                Value {
                     a: 2 * x.a as u32 + side,
                     b: 2 * x.b as u32 + side,
                     t: x.t,
-                })
+                }
             }
         }
     }
-}
-
-fn find(parent: &mut [usize], mut i: usize) -> usize {
-    while let Some(&p) = parent.get(i) {
-        if p == i {
-            break;
-        }
-        let gp = parent.get(p).copied().unwrap_or(p);
-        if let Some(slot) = parent.get_mut(i) {
-            *slot = gp;
-        }
-        i = gp;
-    }
-    i
 }
 
 /// Distance between segments ab and cd in the plane.
@@ -201,22 +172,14 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
     let mut ring = Vec::new();
     for k in 0..geom.len() {
         let (u, v) = geom.edge_verts(k);
-        let pu = geom
-            .p3
-            .get(k)
-            .copied()
-            .ok_or(g.err("vertex out of range"))?;
-        ring.push(g.add(Key::Vertex(u), pu));
+        ring.push(g.add(Key::Vertex(u), geom.p3[k]));
         let key = edge_key(u, v);
         let Some(ids) = input.points.by_edge.get(&key) else {
             continue;
         };
         let mut along = Vec::with_capacity(ids.len());
         for &id in ids {
-            let p = input
-                .points
-                .get(id)
-                .ok_or(g.err("curve point out of range"))?;
+            let p = input.points.get(id);
             let SurfaceLocation::Edge { s, .. } = p.location else {
                 return Err(g.err("an edge point not on an edge"));
             };
@@ -239,7 +202,7 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
     let mut halves: Vec<Half> = Vec::new();
     let mut ring_half: HashMap<(usize, usize), usize> = HashMap::new();
     for (i, &from) in ring.iter().enumerate() {
-        let to = ring.get((i + 1) % ring.len()).copied().unwrap_or(from);
+        let to = ring[(i + 1) % ring.len()];
         ring_half.insert((from, to), halves.len());
         halves.push(Half {
             from,
@@ -251,8 +214,8 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
     // Pieces along the boundary mark it; the rest are the face's inner curve pieces.
     let mut segs: Vec<(usize, usize, Piece)> = Vec::new();
     for piece in input.pieces {
-        let from = g.end_node(piece.from)?;
-        let to = g.end_node(piece.to)?;
+        let from = g.end_node(piece.from);
+        let to = g.end_node(piece.to);
         let sample = Graph::end_sample(piece.from).or(Graph::end_sample(piece.to));
         if from == to {
             return Err(g.unsupported("a curve piece shorter than the snapping tolerance", sample));
@@ -280,7 +243,7 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
                     sample,
                 ));
             };
-            let half = halves.get_mut(h).ok_or(g.err("halfedge out of range"))?;
+            let half = &mut halves[h];
             if matches!(half.kind, Kind::Curve { .. }) {
                 return Err(g.unsupported("two curve pieces overlap (on a mesh edge)", sample));
             }
@@ -293,7 +256,7 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
         // Nothing inside: the face is its own ring, no plane needed.
         return Ok(FaceOutput {
             // The ring's halfedges come first, in order.
-            faces: vec![corners(&g, &halves, &(0..ring.len()).collect::<Vec<_>>())?],
+            faces: vec![corners(&g, &halves, &(0..ring.len()).collect::<Vec<_>>())],
             island_samples: Vec::new(),
         });
     }
@@ -303,9 +266,9 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
         .unwrap_or(0);
     let frame = geom.cuttable(input.face, sample)?;
     let p2: Vec<DVec2> = g.nodes.iter().map(|n| frame.to2(n.p3)).collect();
-    let at2 = |i: usize| p2.get(i).copied().ok_or(g.err("node out of range"));
+    let at2 = |i: usize| p2[i];
     for &(from, to, piece) in &segs {
-        if (at2(from)? - at2(to)?).length() <= eps {
+        if (at2(from) - at2(to)).length() <= eps {
             return Err(g.unsupported(
                 "a curve piece shorter than the snapping tolerance",
                 Graph::end_sample(piece.from).or(Graph::end_sample(piece.to)),
@@ -314,25 +277,18 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
     }
 
     // Islands: inner pieces connected to no boundary node.
-    let mut parent: Vec<usize> = (0..g.nodes.len()).collect();
+    let mut parts = UnionFind::new(g.nodes.len());
     for &(a, b, _) in &segs {
-        let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
-        if let Some(slot) = parent.get_mut(ra) {
-            *slot = rb;
-        }
+        parts.union(a, b);
     }
     let mut anchored = vec![false; g.nodes.len()];
     for i in 0..boundary_nodes {
-        let r = find(&mut parent, i);
-        if let Some(slot) = anchored.get_mut(r) {
-            *slot = true;
-        }
+        anchored[parts.find(i)] = true;
     }
     let mut island_samples = Vec::new();
     let mut kept = Vec::with_capacity(segs.len());
     for (a, b, piece) in segs {
-        let r = find(&mut parent, a);
-        if anchored.get(r).copied().unwrap_or(false) {
+        if anchored[parts.find(a)] {
             kept.push((a, b, piece));
         } else {
             island_samples.extend(Graph::end_sample(piece.from));
@@ -345,7 +301,7 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
         for &(c, d, _) in kept.iter().skip(i + 1) {
             let shared = [a, b].iter().filter(|x| **x == c || **x == d).count();
             let sample = Graph::end_sample(p.from).or(Graph::end_sample(p.to));
-            if shared == 0 && segment_distance(at2(a)?, at2(b)?, at2(c)?, at2(d)?) <= eps {
+            if shared == 0 && segment_distance(at2(a), at2(b), at2(c), at2(d)) <= eps {
                 return Err(
                     g.unsupported("two curves cross or touch away from a shared knot", sample)
                 );
@@ -382,19 +338,14 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
     // Outgoing halfedges per node with their angles; two leaving in one direction overlap.
     let mut outgoing: Vec<Vec<(usize, f64)>> = vec![Vec::new(); g.nodes.len()];
     for (h, half) in halves.iter().enumerate() {
-        let d = at2(half.to)? - at2(half.from)?;
-        outgoing
-            .get_mut(half.from)
-            .ok_or(g.err("node out of range"))?
-            .push((h, d.y.atan2(d.x)));
+        let d = at2(half.to) - at2(half.from);
+        outgoing[half.from].push((h, d.y.atan2(d.x)));
     }
     for list in &mut outgoing {
         list.sort_by(|p, q| p.1.total_cmp(&q.1));
         let m = list.len();
         for j in 0..m {
-            let (Some(p), Some(q)) = (list.get(j), list.get((j + 1) % m)) else {
-                continue;
-            };
+            let (p, q) = (list[j], list[(j + 1) % m]);
             if m > 1 && (q.1 - p.1).rem_euclid(TAU) <= 1e-9 {
                 return Err(
                     g.unsupported("a curve piece overlaps a face edge or another piece", None)
@@ -405,14 +356,14 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
     // next = first clockwise from the way back.
     let mut next = vec![usize::MAX; halves.len()];
     for (h, half) in halves.iter().enumerate() {
-        let back = at2(half.from)? - at2(half.to)?;
+        let back = at2(half.from) - at2(half.to);
         let reference = back.y.atan2(back.x);
         let twin = match half.kind {
             Kind::Curve { twin, .. } => twin,
             Kind::Boundary => None,
         };
         let mut best: Option<(usize, f64)> = None;
-        for &(o, angle) in outgoing.get(half.to).ok_or(g.err("node out of range"))? {
+        for &(o, angle) in &outgoing[half.to] {
             let mut cw = (reference - angle).rem_euclid(TAU);
             if Some(o) == twin || cw <= 0.0 {
                 cw = TAU;
@@ -422,9 +373,7 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
             }
         }
         let (o, _) = best.ok_or(g.err("a node without outgoing halfedges"))?;
-        if let Some(slot) = next.get_mut(h) {
-            *slot = o;
-        }
+        next[h] = o;
     }
 
     // Cycles into cut faces.
@@ -432,18 +381,18 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
     let mut faces = Vec::new();
     let mut total_area = 0.0;
     for start in 0..halves.len() {
-        if seen.get(start).copied().unwrap_or(true) {
+        if seen[start] {
             continue;
         }
         let mut cycle = Vec::new();
         let mut h = start;
         loop {
-            match seen.get_mut(h) {
-                Some(s) if !*s => *s = true,
-                _ => return Err(g.err("halfedges do not close into cycles")),
+            if seen[h] {
+                return Err(g.err("halfedges do not close into cycles"));
             }
+            seen[h] = true;
             cycle.push(h);
-            h = next.get(h).copied().unwrap_or(usize::MAX);
+            h = next[h];
             if h == start {
                 break;
             }
@@ -453,14 +402,14 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
         }
         let mut area = 0.0;
         for &h in &cycle {
-            let half = halves.get(h).ok_or(g.err("halfedge out of range"))?;
-            area += 0.5 * at2(half.from)?.perp_dot(at2(half.to)?);
+            let half = &halves[h];
+            area += 0.5 * at2(half.from).perp_dot(at2(half.to));
         }
         if area <= eps * eps {
             return Err(g.err("a rebuilt face has no positive area"));
         }
         total_area += area;
-        faces.push(corners(&g, &halves, &cycle)?);
+        faces.push(corners(&g, &halves, &cycle));
     }
     // The cut faces must tile the face.
     let input_area = area_of(geom, &frame);
@@ -479,40 +428,36 @@ fn area_of(geom: &FaceGeom, frame: &Frame) -> f64 {
     let m = geom.len();
     (0..m)
         .map(|k| {
-            let a = frame.to2(geom.p3.get(k).copied().unwrap_or_default());
-            let b = frame.to2(geom.p3.get((k + 1) % m).copied().unwrap_or_default());
-            0.5 * a.perp_dot(b)
+            let (a, b) = geom.edge3(k);
+            0.5 * frame.to2(a).perp_dot(frame.to2(b))
         })
         .sum()
 }
 
 /// The corners of one cycle of halfedges.
-fn corners(g: &Graph<'_>, halves: &[Half], cycle: &[usize]) -> Result<Vec<Proto>, CutError> {
+fn corners(g: &Graph<'_>, halves: &[Half], cycle: &[usize]) -> Vec<Proto> {
     let mut out = Vec::with_capacity(cycle.len());
     let m = cycle.len();
     for (i, &h) in cycle.iter().enumerate() {
-        let half = halves.get(h).ok_or(g.err("halfedge out of range"))?;
-        let prev_index = cycle.get((i + m - 1) % m).copied().unwrap_or(h);
-        let prev = halves
-            .get(prev_index)
-            .ok_or(g.err("halfedge out of range"))?;
-        let node = g.node(half.from)?;
+        let half = &halves[h];
+        let prev = &halves[cycle[(i + m - 1) % m]];
+        let node = g.node(half.from);
         let leave = match half.kind {
-            Kind::Curve { origin, side, .. } => Some(g.value(origin, side)?),
+            Kind::Curve { origin, side, .. } => Some(g.value(origin, side)),
             Kind::Boundary => None,
         };
         let arrive = match prev.kind {
-            Kind::Curve { dest, side, .. } => Some(g.value(dest, side)?),
+            Kind::Curve { dest, side, .. } => Some(g.value(dest, side)),
             Kind::Boundary => None,
         };
         out.push(Proto {
             key: node.key,
-            prev: g.node(prev.from)?.key,
-            next: g.node(half.to)?.key,
+            prev: g.node(prev.from).key,
+            next: g.node(half.to).key,
             leave,
             arrive,
             rest: node.p3,
         });
     }
-    Ok(out)
+    out
 }

@@ -9,8 +9,8 @@
 //! found by walking clockwise around the node from face to face across shared edges to the first
 //! curve halfedge (or counter-clockwise, where the clockwise walk meets the mesh boundary).
 
-use super::geom::{FaceGeom, Topology};
-use super::{CutError, Points, SampleBinding, SurfaceLocation};
+use super::geom::MeshGeom;
+use super::{CutError, Points, ProjectedSample, SurfaceLocation};
 use crate::solve::{Corner, CutMesh};
 use glam::DVec3;
 use std::collections::HashMap;
@@ -54,9 +54,9 @@ pub(super) enum Rebuilt {
 /// Only cut faces take part in the walks around curve points: every face holding one is cut.
 pub(super) fn resolve(
     faces: Vec<Rebuilt>,
-    topo: &Topology,
+    mesh_geom: &MeshGeom,
     points: &Points,
-    samples: &[SampleBinding],
+    samples: &[ProjectedSample],
     n_samples: usize,
 ) -> Result<(CutMesh, Vec<usize>, Vec<SurfaceLocation>), CutError> {
     let mut protos = Vec::new();
@@ -70,7 +70,7 @@ pub(super) fn resolve(
             Rebuilt::Untouched(f) => {
                 face_origin.push(f);
                 sizes.push(None);
-                total += topo.face(f).map_or(0, FaceGeom::len);
+                total += mesh_geom.faces[f].len();
             }
             Rebuilt::Cut(f, list) => {
                 face_origin.push(f);
@@ -92,16 +92,16 @@ pub(super) fn resolve(
         Key::Point(_) => true,
     };
     let n = protos.len();
-    // Clockwise: the neighbour across the edge this corner leaves by.
+    // Clockwise: the neighbour across the edge this corner leaves by (none on a boundary).
     let clockwise = |i: usize| -> Option<Value> {
         let mut c = i;
         for _ in 0..n {
-            let p = protos.get(c)?;
+            let p = &protos[c];
             let j = *by_in.get(&(p.next, p.key))?;
             if j == i {
                 return None;
             }
-            let q = protos.get(j)?;
+            let q = &protos[j];
             if q.leave.is_some() {
                 return q.leave;
             }
@@ -112,12 +112,12 @@ pub(super) fn resolve(
     let counter_clockwise = |i: usize| -> Option<Value> {
         let mut c = i;
         for _ in 0..n {
-            let p = protos.get(c)?;
+            let p = &protos[c];
             let j = *by_out.get(&(p.key, p.prev))?;
             if j == i {
                 return None;
             }
-            let q = protos.get(j)?;
+            let q = &protos[j];
             if q.arrive.is_some() {
                 return q.arrive;
             }
@@ -125,23 +125,17 @@ pub(super) fn resolve(
         }
         None
     };
-    let rest_target = |c: u32| {
-        samples
-            .get(c as usize / 2)
-            .map_or(DVec3::ZERO, |s| s.surface)
-    };
+    // Constraint c is a side of sample c / 2.
+    let rest_target = |c: u32| samples[c as usize / 2].surface;
 
-    let mut cut = CutMesh::new(topo.points.clone(), 2 * n_samples);
+    let mut cut = CutMesh::new(mesh_geom.points.clone(), 2 * n_samples);
     cut.corners.reserve(total);
     cut.face_starts.reserve(face_origin.len());
     let mut locations = Vec::with_capacity(total);
     let mut i = 0usize;
-    for (face, (&size, &f)) in sizes.iter().zip(&face_origin).enumerate() {
+    for (&size, &f) in sizes.iter().zip(&face_origin) {
         let Some(size) = size else {
-            let geom = topo.face(f).ok_or(CutError::Arrangement {
-                face: f,
-                what: "face out of range",
-            })?;
+            let geom = &mesh_geom.faces[f];
             cut.push_face(
                 geom.verts
                     .iter()
@@ -153,11 +147,9 @@ pub(super) fn resolve(
         };
         let mut corners = Vec::with_capacity(size);
         for _ in 0..size {
-            let p = protos.get(i).ok_or(CutError::Arrangement {
-                face,
-                what: "corner out of range",
-            })?;
-            let origin = origin_of.get(i).copied().unwrap_or(0);
+            // The sizes add up to the protos, in order.
+            let p = &protos[i];
+            let origin = origin_of[i];
             let value = if on_curve(p.key) {
                 let v = p
                     .leave
@@ -191,15 +183,7 @@ pub(super) fn resolve(
             };
             locations.push(match p.key {
                 Key::Vertex(v) => SurfaceLocation::Vertex(v),
-                Key::Point(id) => {
-                    points
-                        .get(id)
-                        .map(|x| x.location)
-                        .ok_or(CutError::Arrangement {
-                            face: origin,
-                            what: "curve point out of range",
-                        })?
-                }
+                Key::Point(id) => points.get(id).location,
             });
             corners.push(corner);
             i += 1;

@@ -42,7 +42,7 @@ impl FaceGeom {
         let mut normal = DVec3::ZERO;
         let mut longest = (0.0, DVec3::ZERO);
         for (k, a) in p3.iter().enumerate() {
-            let b = p3.get((k + 1) % p3.len()).copied().unwrap_or(*a);
+            let b = p3[(k + 1) % p3.len()];
             normal += (*a - origin).cross(b - origin);
             let e = b - *a;
             if e.length_squared() > longest.0 {
@@ -67,9 +67,7 @@ impl FaceGeom {
                     .all(|p| (*p - origin).dot(normal).abs() <= PLANARITY_RATIO * diameter);
                 let m = p2.len();
                 let convex = (0..m).all(|k| {
-                    let a = p2.get(k).copied().unwrap_or_default();
-                    let b = p2.get((k + 1) % m).copied().unwrap_or_default();
-                    let c = p2.get((k + 2) % m).copied().unwrap_or_default();
+                    let (a, b, c) = (p2[k], p2[(k + 1) % m], p2[(k + 2) % m]);
                     (b - a).perp_dot(c - b) >= -1e-9 * diameter * diameter
                 });
                 (p2, convex, planar)
@@ -109,24 +107,25 @@ impl FaceGeom {
         Ok(frame)
     }
 
+    // Slots `k` below are the face's own (k < len); the plane coordinates exist only where the
+    // face has a frame, which every caller has checked.
+
+    /// Edge k (vertex k to k + 1) in the face's plane.
     pub fn edge2(&self, k: usize) -> (DVec2, DVec2) {
-        let m = self.p2.len().max(1);
-        (
-            self.p2.get(k).copied().unwrap_or_default(),
-            self.p2.get((k + 1) % m).copied().unwrap_or_default(),
-        )
+        (self.p2[k], self.p2[(k + 1) % self.p2.len()])
+    }
+
+    /// Edge k in space.
+    pub fn edge3(&self, k: usize) -> (DVec3, DVec3) {
+        (self.p3[k], self.p3[(k + 1) % self.p3.len()])
     }
 
     pub fn edge_verts(&self, k: usize) -> (u32, u32) {
-        let m = self.verts.len().max(1);
-        (
-            self.verts.get(k).copied().unwrap_or(0),
-            self.verts.get((k + 1) % m).copied().unwrap_or(0),
-        )
+        (self.verts[k], self.verts[(k + 1) % self.verts.len()])
     }
 
     pub fn point2(&self, k: usize) -> DVec2 {
-        self.p2.get(k).copied().unwrap_or_default()
+        self.p2[k]
     }
 }
 
@@ -136,7 +135,7 @@ pub(super) fn edge_key(u: u32, v: u32) -> (u32, u32) {
 }
 
 /// The input mesh with what tracing asks of it.
-pub(super) struct Topology {
+pub(super) struct MeshGeom {
     pub points: Vec<DVec3>,
     pub faces: Vec<FaceGeom>,
     /// Undirected edges (lower vertex first), sorted, one entry per face using the edge; a sorted
@@ -149,8 +148,8 @@ pub(super) struct Topology {
     pub vertex_faces: Vec<Vec<(usize, usize)>>,
 }
 
-impl Topology {
-    pub fn new(mesh: &PolyMesh, points: Vec<DVec3>) -> Result<Topology, CutError> {
+impl MeshGeom {
+    pub fn new(mesh: &PolyMesh, points: Vec<DVec3>) -> Result<MeshGeom, CutError> {
         let mut faces = Vec::with_capacity(mesh.num_faces());
         let mut start = 0usize;
         for &c in &mesh.face_counts {
@@ -203,7 +202,7 @@ impl Topology {
             }
         }
         let (edge_keys, edge_uses) = sorted.into_iter().unzip();
-        Ok(Topology {
+        Ok(MeshGeom {
             points,
             faces,
             edge_keys,
@@ -224,7 +223,7 @@ impl Topology {
     pub fn edge_faces(&self, key: (u32, u32)) -> &[(usize, usize)] {
         let lo = self.edge_keys.partition_point(|k| *k < key);
         let hi = lo + self.edge_keys[lo..].partition_point(|k| *k == key);
-        self.edge_uses.get(lo..hi).unwrap_or(&[])
+        &self.edge_uses[lo..hi]
     }
 
     pub fn has_edge(&self, u: u32, v: u32) -> bool {
@@ -235,18 +234,11 @@ impl Topology {
     pub fn neighbours(&self, v: u32) -> Vec<u32> {
         let mut out = Vec::new();
         for &(f, k) in self.vertex_faces.get(v as usize).map_or(&[][..], |l| l) {
-            if let Some(g) = self.faces.get(f) {
-                let m = g.len();
-                for w in [
-                    g.verts.get((k + 1) % m).copied(),
-                    g.verts.get((k + m - 1) % m).copied(),
-                ]
-                .into_iter()
-                .flatten()
-                {
-                    if !out.contains(&w) {
-                        out.push(w);
-                    }
+            let g = &self.faces[f];
+            let m = g.len();
+            for w in [g.verts[(k + 1) % m], g.verts[(k + m - 1) % m]] {
+                if !out.contains(&w) {
+                    out.push(w);
                 }
             }
         }

@@ -1,4 +1,5 @@
 use super::*;
+use crate::deformer::fixtures::{grid, Tess};
 use crate::sampling::{CurveSamples, Sample, Sampling};
 use crate::solve::{Corner, CornerSource, ProfileSolver, SolveOptions};
 use glam::{DMat3, DVec2, DVec3, Vec3};
@@ -10,54 +11,6 @@ const N: usize = 8;
 
 /// A polyline curve: `(points, closed, start knot, end knot)`.
 type Poly = (Vec<DVec3>, bool, Option<u32>, Option<u32>);
-
-#[derive(Clone, Copy, Debug)]
-enum Kind {
-    Quads,
-    Triangles,
-    Mixed,
-}
-
-/// An `n × n` grid over the unit square in z = 0: quads, their triangulation, or rows of quads,
-/// triangles and hexagons (two quads merged, with two flat corners).
-fn grid(n: usize, kind: Kind) -> PolyMesh {
-    let mut points = Vec::new();
-    for j in 0..=n {
-        for i in 0..=n {
-            points.push(Vec3::new(i as f32 / n as f32, j as f32 / n as f32, 0.0));
-        }
-    }
-    let id = |i: usize, j: usize| (j * (n + 1) + i) as i32;
-    let (mut counts, mut indices) = (Vec::new(), Vec::new());
-    for j in 0..n {
-        let row = match kind {
-            Kind::Quads => 0,
-            Kind::Triangles => 1,
-            Kind::Mixed => j % 3,
-        };
-        let mut i = 0;
-        while i < n {
-            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
-            match row {
-                1 => {
-                    counts.extend([3, 3]);
-                    indices.extend([a, b, c, a, c, d]);
-                }
-                2 if i + 2 <= n => {
-                    counts.push(6);
-                    indices.extend([a, b, id(i + 2, j), id(i + 2, j + 1), c, d]);
-                    i += 1;
-                }
-                _ => {
-                    counts.push(4);
-                    indices.extend([a, b, c, d]);
-                }
-            }
-            i += 1;
-        }
-    }
-    PolyMesh::new(points, &counts, &indices).unwrap()
-}
 
 fn p(x: f64, y: f64) -> DVec3 {
     DVec3::new(x, y, 0.0)
@@ -189,14 +142,14 @@ fn diagonal(mesh: &PolyMesh) -> f64 {
 
 /// Tiling, positivity, validity, corner locations, sources and offsets, and both sides of every
 /// segment.
-fn check_binding(what: &str, mesh: &PolyMesh, sampling: &Sampling, b: &Binding) {
+fn check_binding(what: &str, mesh: &PolyMesh, sampling: &Sampling, b: &Cut) {
     check_cut(what, mesh, sampling, b);
     check_sides(what, sampling, b);
 }
 
 /// All of [`check_binding`] but the two sides (a curve on the mesh boundary has one).
-fn check_cut(what: &str, mesh: &PolyMesh, sampling: &Sampling, b: &Binding) {
-    let cut = &b.cut;
+fn check_cut(what: &str, mesh: &PolyMesh, sampling: &Sampling, b: &Cut) {
+    let cut = &b.mesh;
     cut.validate().unwrap();
     assert_eq!(cut.num_faces(), b.face_origin.len(), "{what}");
     assert_eq!(cut.num_constraints, 2 * sampling.len(), "{what}");
@@ -285,8 +238,8 @@ fn check_cut(what: &str, mesh: &PolyMesh, sampling: &Sampling, b: &Binding) {
 }
 
 /// Both sides of every segment, and of every crossing, are read by some corner.
-fn check_sides(what: &str, sampling: &Sampling, b: &Binding) {
-    let cut = &b.cut;
+fn check_sides(what: &str, sampling: &Sampling, b: &Cut) {
+    let cut = &b.mesh;
     let mut pairs: HashSet<(u32, u32)> = HashSet::new();
     let mut crossing_sides: HashSet<(u32, u32, u64)> = HashSet::new();
     for c in &cut.corners {
@@ -324,19 +277,19 @@ fn check_sides(what: &str, sampling: &Sampling, b: &Binding) {
     }
 }
 
-fn solve(b: &Binding, f: DMat3, x_c: &[DVec3]) -> Vec<DVec3> {
-    let solver = ProfileSolver::new(&b.cut, &SolveOptions::default()).unwrap();
+fn solve(b: &Cut, f: DMat3, x_c: &[DVec3]) -> Vec<DVec3> {
+    let solver = ProfileSolver::new(&b.mesh, &SolveOptions::default()).unwrap();
     let mut ws = solver.workspace().unwrap();
-    let f_c = vec![f; b.cut.num_constraints];
+    let f_c = vec![f; b.mesh.num_constraints];
     solver.deform(&f_c, x_c, None, &mut ws).unwrap();
     ws.positions().to_vec()
 }
 
-fn check_solver(what: &str, mesh: &PolyMesh, b: &Binding) {
+fn check_solver(what: &str, mesh: &PolyMesh, b: &Cut) {
     let d = diagonal(mesh);
     let rest = b.rest_targets();
     let got = solve(b, DMat3::IDENTITY, &rest);
-    for (v, (x, r)) in got.iter().zip(&b.cut.vertex_rest).enumerate() {
+    for (v, (x, r)) in got.iter().zip(&b.mesh.vertex_rest).enumerate() {
         assert!(
             (*x - *r).length() <= 1e-6 * d,
             "{what}: identity moved vertex {v}: {x} vs {r}"
@@ -346,7 +299,7 @@ fn check_solver(what: &str, mesh: &PolyMesh, b: &Binding) {
     let t = DVec3::new(0.3, -0.2, 0.5);
     let x_c: Vec<DVec3> = rest.iter().map(|x| rot * *x + t).collect();
     let got = solve(b, rot, &x_c);
-    for (v, (x, r)) in got.iter().zip(&b.cut.vertex_rest).enumerate() {
+    for (v, (x, r)) in got.iter().zip(&b.mesh.vertex_rest).enumerate() {
         let want = rot * *r + t;
         assert!(
             (*x - want).length() <= 1e-4 * d,
@@ -357,7 +310,7 @@ fn check_solver(what: &str, mesh: &PolyMesh, b: &Binding) {
 
 #[test]
 fn every_case_binds_tiles_and_solves_on_every_mesh() {
-    for kind in [Kind::Quads, Kind::Triangles, Kind::Mixed] {
+    for kind in [Tess::Quads, Tess::Triangles, Tess::Mixed] {
         let mesh = grid(N, kind);
         for (name, curves) in cases() {
             let what = format!("{kind:?}, {name}");
@@ -366,7 +319,7 @@ fn every_case_binds_tiles_and_solves_on_every_mesh() {
                 .unwrap_or_else(|e| panic!("{what}: {e}"));
             assert!(!b.crossings.is_empty(), "{what}: nothing was crossed");
             assert!(
-                b.cut.num_faces() > mesh.num_faces(),
+                b.mesh.num_faces() > mesh.num_faces(),
                 "{what}: nothing was cut"
             );
             assert!(b.samples.iter().all(|s| !s.island), "{what}");
@@ -378,7 +331,7 @@ fn every_case_binds_tiles_and_solves_on_every_mesh() {
 
 #[test]
 fn a_crack_gives_duplicated_corners_with_both_sides() {
-    let mesh = grid(N, Kind::Quads);
+    let mesh = grid(N, Tess::Quads);
     // The tip at (0.547, 0.461) lies in cell (4, 3); one interior sample there too.
     let (s, pos) = sampling(&[(
         line(p(0.113, 0.523), p(0.547, 0.461), 12),
@@ -389,12 +342,12 @@ fn a_crack_gives_duplicated_corners_with_both_sides() {
     let b = bind(&mesh, &s, &pos, &BindOptions::default()).unwrap();
     let tip = 11usize;
     let tip_face = b.samples[tip].face;
-    let cut_faces: Vec<usize> = (0..b.cut.num_faces())
+    let cut_faces: Vec<usize> = (0..b.mesh.num_faces())
         .filter(|&f| b.face_origin[f] == tip_face)
         .collect();
     // A crack does not split its face: one cut face, walking down one side and back up the other.
     assert_eq!(cut_faces.len(), 1);
-    let corners = b.cut.face(cut_faces[0]).unwrap();
+    let corners = b.mesh.face(cut_faces[0]).unwrap();
     let constraints: Vec<u32> = corners
         .iter()
         .filter_map(|c| match c.source {
@@ -418,7 +371,7 @@ fn a_crack_gives_duplicated_corners_with_both_sides() {
 #[test]
 fn sides_follow_the_surface_normal() {
     // A curve walking +x on a +z surface has its left (N × t = +y) above it.
-    let mesh = grid(N, Kind::Quads);
+    let mesh = grid(N, Tess::Quads);
     let (s, pos) = sampling(&[(
         line(p(0.0503, 0.4301), p(0.9497, 0.4301), 10),
         false,
@@ -427,11 +380,11 @@ fn sides_follow_the_surface_normal() {
     )]);
     let b = bind(&mesh, &s, &pos, &BindOptions::default()).unwrap();
     let tips = [b.samples[0].face, b.samples[9].face];
-    for f in 0..b.cut.num_faces() {
+    for f in 0..b.mesh.num_faces() {
         if tips.contains(&b.face_origin[f]) {
             continue; // a crack's face lies on both sides
         }
-        let corners = b.cut.face(f).unwrap();
+        let corners = b.mesh.face(f).unwrap();
         let centre: DVec3 = corners.iter().map(|c| c.rest).sum::<DVec3>() / corners.len() as f64;
         for c in corners {
             if let CornerSource::Constraint { a, .. } = c.source {
@@ -444,7 +397,7 @@ fn sides_follow_the_surface_normal() {
 
 #[test]
 fn islands_inside_one_face_are_removed() {
-    let mesh = grid(N, Kind::Quads);
+    let mesh = grid(N, Tess::Quads);
     let (s, pos) = sampling(&[
         (line(p(0.53, 0.53), p(0.58, 0.56), 4), false, None, None),
         (
@@ -457,7 +410,7 @@ fn islands_inside_one_face_are_removed() {
     let b = bind(&mesh, &s, &pos, &BindOptions::default()).unwrap();
     assert!(b.samples[..4].iter().all(|s| s.island));
     assert!(b.samples[4..].iter().all(|s| !s.island));
-    for c in &b.cut.corners {
+    for c in &b.mesh.corners {
         if let CornerSource::Constraint { a, b, .. } = c.source {
             assert!(a >= 8 && b >= 8, "an island constraint is used");
         }
@@ -476,7 +429,7 @@ fn unsupported(mesh: &PolyMesh, curves: &[Poly]) -> &'static str {
 
 #[test]
 fn ill_posed_configurations_are_refused() {
-    let mesh = grid(N, Kind::Quads);
+    let mesh = grid(N, Tess::Quads);
     // Two curves crossing without a shared knot, inside faces...
     let what = unsupported(
         &mesh,
@@ -532,7 +485,7 @@ fn ill_posed_configurations_are_refused() {
 
 #[test]
 fn a_sample_off_the_surface_is_named() {
-    let mesh = grid(N, Kind::Quads);
+    let mesh = grid(N, Tess::Quads);
     let mut pts = line(p(0.1031, 0.31), p(0.9017, 0.71), 9);
     pts[5].z = 0.2;
     let (s, pos) = sampling(&[(pts, false, None, None)]);
@@ -555,7 +508,7 @@ fn a_sample_off_the_surface_is_named() {
 
 #[test]
 fn the_planar_projection_helpers_agree() {
-    let mesh = grid(2, Kind::Quads);
+    let mesh = grid(2, Tess::Quads);
     let points: Vec<DVec3> = mesh.points.iter().map(|p| p.as_dvec3()).collect();
     let g = FaceGeom::new(&[0, 1, 4, 3], &points);
     assert!(g.convex && g.planar);

@@ -1,9 +1,9 @@
 //! Walking a segment over the surface as straight pieces, each inside one face or along one
 //! edge, with a crossing wherever it passes an edge or a vertex.
 
-use super::geom::{edge_key, Topology};
+use super::geom::{edge_key, MeshGeom};
 use super::EDGE_PATH_TURN;
-use super::{Crossing, CutError, End, Piece, Point, Points, SampleBinding, SurfaceLocation};
+use super::{Crossing, CutError, End, Piece, Point, Points, ProjectedSample, SurfaceLocation};
 use glam::{DVec2, DVec3};
 
 /// Where the walk stands: a curve point, its location and position, its chord parameter.
@@ -34,8 +34,8 @@ enum Move {
 }
 
 pub(super) struct Tracer<'a> {
-    pub topo: &'a Topology,
-    pub samples: &'a [SampleBinding],
+    pub mesh_geom: &'a MeshGeom,
+    pub samples: &'a [ProjectedSample],
     pub eps: f64,
     pub points: &'a mut Points,
     pub crossings: &'a mut Vec<Crossing>,
@@ -48,10 +48,7 @@ impl Tracer<'_> {
     /// Traces segment a → b, recording its pieces per face and its crossings.
     pub fn segment(&mut self, a: usize, b: usize) -> Result<(), CutError> {
         self.seg = (a, b);
-        let (sa, sb) = match (self.samples.get(a), self.samples.get(b)) {
-            (Some(sa), Some(sb)) => (*sa, *sb),
-            _ => return Err(CutError::TraceLost { a, b, face: 0 }),
-        };
+        let (sa, sb) = (self.samples[a], self.samples[b]);
         if (sb.surface - sa.surface).length() <= self.eps {
             return Err(CutError::Unsupported {
                 what: "a segment shorter than the snapping tolerance",
@@ -71,7 +68,7 @@ impl Tracer<'_> {
             position: sa.surface,
             t: 0.0,
         };
-        let limit = 4 * (self.topo.faces.len() + self.topo.points.len()) + 16;
+        let limit = 4 * (self.mesh_geom.faces.len() + self.mesh_geom.points.len()) + 16;
         for _ in 0..limit {
             if self.direct(&cur, &target, a)? {
                 return Ok(());
@@ -103,14 +100,14 @@ impl Tracer<'_> {
     fn faces_of(&self, loc: SurfaceLocation) -> Vec<(usize, Slot)> {
         match loc {
             SurfaceLocation::Vertex(v) => self
-                .topo
+                .mesh_geom
                 .vertex_faces
                 .get(v as usize)
                 .map_or(Vec::new(), |l| {
                     l.iter().map(|&(f, k)| (f, Slot::Vertex(k))).collect()
                 }),
             SurfaceLocation::Edge { edge, .. } => self
-                .topo
+                .mesh_geom
                 .edge_faces((edge[0], edge[1]))
                 .iter()
                 .map(|&(f, k)| (f, Slot::Edge(k)))
@@ -127,7 +124,9 @@ impl Tracer<'_> {
             (Edge { edge: e, .. }, Vertex(w)) | (Vertex(w), Edge { edge: e, .. }) => {
                 e.contains(&w).then_some((e[0], e[1]))
             }
-            (Vertex(u), Vertex(w)) => (u != w && self.topo.has_edge(u, w)).then(|| edge_key(u, w)),
+            (Vertex(u), Vertex(w)) => {
+                (u != w && self.mesh_geom.has_edge(u, w)).then(|| edge_key(u, w))
+            }
             _ => None,
         }
     }
@@ -140,23 +139,20 @@ impl Tracer<'_> {
         to: End,
         sample: usize,
     ) -> Result<(), CutError> {
-        let faces = self.topo.edge_faces(key);
+        let faces = self.mesh_geom.edge_faces(key);
         if faces.len() > 2 {
-            let f = faces.first().map_or(0, |x| x.0);
             return Err(Self::unsupported(
                 "a curve runs along a non-manifold edge",
                 sample,
-                f,
+                faces[0].0,
             ));
         }
         for &(f, _) in faces {
-            if let Some(list) = self.pieces.get_mut(f) {
-                list.push(Piece {
-                    from,
-                    to,
-                    along: true,
-                });
-            }
+            self.pieces[f].push(Piece {
+                from,
+                to,
+                along: true,
+            });
         }
         Ok(())
     }
@@ -173,10 +169,7 @@ impl Tracer<'_> {
             if !theirs.iter().any(|(g, _)| *g == f) {
                 continue;
             }
-            let geom = self
-                .topo
-                .face(f)
-                .ok_or(CutError::TraceLost { a, b: a, face: f })?;
+            let geom = &self.mesh_geom.faces[f];
             let frame = match geom.cuttable(f, a) {
                 Ok(frame) => frame,
                 Err(e) => {
@@ -194,13 +187,7 @@ impl Tracer<'_> {
             if passes {
                 return Ok(false);
             }
-            if let Some(list) = self.pieces.get_mut(f) {
-                list.push(Piece {
-                    from: cur.end,
-                    to: target.end,
-                    along: false,
-                });
-            }
+            self.push_inside(f, cur.end, target.end);
             return Ok(true);
         }
         match refusal {
@@ -214,14 +201,14 @@ impl Tracer<'_> {
     fn via_vertex(&self, cur: &Cursor, target: &Cursor) -> Option<u32> {
         let ends = |loc: SurfaceLocation| match loc {
             SurfaceLocation::Edge { edge, .. } => Some(edge.to_vec()),
-            SurfaceLocation::Vertex(v) => Some(self.topo.neighbours(v)),
+            SurfaceLocation::Vertex(v) => Some(self.mesh_geom.neighbours(v)),
             SurfaceLocation::Face { .. } => None,
         };
         let (mine, theirs) = (ends(cur.location)?, ends(target.location)?);
         let limit = EDGE_PATH_TURN.cos();
         let mut best: Option<(f64, u32)> = None;
         for v in mine.into_iter().filter(|v| theirs.contains(v)) {
-            let p = self.topo.point(v);
+            let p = self.mesh_geom.point(v);
             let (d1, d2) = (p - cur.position, target.position - p);
             let (l1, l2) = (d1.length(), d2.length());
             if l1 <= self.eps || l2 <= self.eps {
@@ -243,9 +230,7 @@ impl Tracer<'_> {
         let mut inside: Option<(f64, usize, Slot)> = None;
         let mut refusal: Option<CutError> = None;
         for (f, slot) in self.faces_of(cur.location) {
-            let Some(geom) = self.topo.face(f) else {
-                continue;
-            };
+            let geom = &self.mesh_geom.faces[f];
             let Some(frame) = geom.frame else { continue };
             let m = geom.len();
             let s = frame.to2(cur.position);
@@ -262,8 +247,8 @@ impl Tracer<'_> {
                     let next = (k + 1) % m;
                     let prev = (k + m - 1) % m;
                     let (e_out, e_in) = (geom.point2(next) - here, geom.point2(prev) - here);
-                    rays.push((e_out, geom.verts.get(next).copied()));
-                    rays.push((e_in, geom.verts.get(prev).copied()));
+                    rays.push((e_out, geom.verts[next]));
+                    rays.push((e_in, geom.verts[prev]));
                     let (lo, li) = (e_out.length(), e_in.length());
                     if lo > 0.0 && li > 0.0 {
                         let c1 = e_out.perp_dot(d) / (lo * dl);
@@ -280,8 +265,8 @@ impl Tracer<'_> {
                     let (p0, p1) = geom.edge2(k);
                     let e = p1 - p0;
                     let (u, v) = geom.edge_verts(k);
-                    rays.push((e, Some(v)));
-                    rays.push((-e, Some(u)));
+                    rays.push((e, v));
+                    rays.push((-e, u));
                     let el = e.length();
                     if el > 0.0 {
                         let perp = e.perp_dot(d) / el;
@@ -298,9 +283,7 @@ impl Tracer<'_> {
                 }
             }
             for (e, w) in rays {
-                let (Some(w), el) = (w, e.length()) else {
-                    continue;
-                };
+                let el = e.length();
                 if el == 0.0 || e.dot(d) <= 0.0 {
                     continue;
                 }
@@ -322,13 +305,13 @@ impl Tracer<'_> {
                 let face = self.faces_of(cur.location).first().map_or(0, |x| x.0);
                 let on_boundary = match cur.location {
                     SurfaceLocation::Edge { edge, .. } => {
-                        self.topo.edge_faces((edge[0], edge[1])).len() == 1
+                        self.mesh_geom.edge_faces((edge[0], edge[1])).len() == 1
                     }
                     SurfaceLocation::Vertex(v) => self
-                        .topo
+                        .mesh_geom
                         .neighbours(v)
                         .iter()
-                        .any(|&w| self.topo.edge_faces(edge_key(v, w)).len() == 1),
+                        .any(|&w| self.mesh_geom.edge_faces(edge_key(v, w)).len() == 1),
                     SurfaceLocation::Face { .. } => false,
                 };
                 if on_boundary {
@@ -351,8 +334,8 @@ impl Tracer<'_> {
         &self,
         cur: &Cursor,
         x: DVec3,
-        sa: &SampleBinding,
-        sb: &SampleBinding,
+        sa: &ProjectedSample,
+        sb: &ProjectedSample,
         face: usize,
     ) -> Result<f64, CutError> {
         let chord = sb.surface - sa.surface;
@@ -370,8 +353,8 @@ impl Tracer<'_> {
         cur: &Cursor,
         location: SurfaceLocation,
         position: DVec3,
-        sa: &SampleBinding,
-        sb: &SampleBinding,
+        sa: &ProjectedSample,
+        sb: &ProjectedSample,
         face: usize,
     ) -> Result<Cursor, CutError> {
         let t = self.parameter(cur, position, sa, sb, face)?;
@@ -399,8 +382,8 @@ impl Tracer<'_> {
         &mut self,
         cur: &Cursor,
         v: u32,
-        sa: &SampleBinding,
-        sb: &SampleBinding,
+        sa: &ProjectedSample,
+        sb: &ProjectedSample,
     ) -> Result<Cursor, CutError> {
         let a = self.seg.0;
         let from = match cur.location {
@@ -409,17 +392,17 @@ impl Tracer<'_> {
             SurfaceLocation::Face { .. } => None,
         };
         let key = from
-            .filter(|k| !self.topo.edge_faces(*k).is_empty())
+            .filter(|k| !self.mesh_geom.edge_faces(*k).is_empty())
             .ok_or(CutError::TraceLost {
                 a,
                 b: self.seg.1,
                 face: sa.face,
             })?;
-        let face = self.topo.edge_faces(key).first().map_or(0, |x| x.0);
+        let face = self.mesh_geom.edge_faces(key)[0].0;
         let next = self.crossing(
             cur,
             SurfaceLocation::Vertex(v),
-            self.topo.point(v),
+            self.mesh_geom.point(v),
             sa,
             sb,
             face,
@@ -436,8 +419,8 @@ impl Tracer<'_> {
         target: &Cursor,
         f: usize,
         slot: Slot,
-        sa: &SampleBinding,
-        sb: &SampleBinding,
+        sa: &ProjectedSample,
+        sb: &ProjectedSample,
     ) -> Result<Cursor, CutError> {
         let a = self.seg.0;
         let lost = CutError::TraceLost {
@@ -445,7 +428,7 @@ impl Tracer<'_> {
             b: self.seg.1,
             face: f,
         };
-        let geom = self.topo.face(f).ok_or(lost.clone())?;
+        let geom = &self.mesh_geom.faces[f];
         let frame = geom.cuttable(f, a)?;
         let m = geom.len();
         let s = frame.to2(cur.position);
@@ -477,9 +460,9 @@ impl Tracer<'_> {
                 exit = Some((k, lambda, mu));
             }
         }
-        let (k, _, mu) = exit.ok_or(lost.clone())?;
+        let (k, _, mu) = exit.ok_or(lost)?;
         let (u, v) = geom.edge_verts(k);
-        let (pu, pv) = (self.topo.point(u), self.topo.point(v));
+        let (pu, pv) = (self.mesh_geom.point(u), self.mesh_geom.point(v));
         let len = (pv - pu).length();
         let mu = mu.clamp(0.0, 1.0);
         let snapped = if mu * len <= self.eps {
@@ -500,7 +483,7 @@ impl Tracer<'_> {
             let next = self.crossing(
                 cur,
                 SurfaceLocation::Vertex(w),
-                self.topo.point(w),
+                self.mesh_geom.point(w),
                 sa,
                 sb,
                 f,
@@ -509,12 +492,12 @@ impl Tracer<'_> {
             return Ok(next);
         }
         let key = edge_key(u, v);
-        let faces = self.topo.edge_faces(key);
+        let faces = self.mesh_geom.edge_faces(key);
         match faces {
             [_] => {}
             [p, q] => {
                 let (g, kg) = if p.0 == f { *q } else { *p };
-                let flipped = self.topo.face(g).map(|n| n.edge_verts(kg)) != Some((v, u));
+                let flipped = self.mesh_geom.faces[g].edge_verts(kg) != (v, u);
                 if g == f || flipped {
                     return Err(Self::unsupported(
                         "a curve crosses an edge between inconsistently oriented faces",
@@ -541,14 +524,13 @@ impl Tracer<'_> {
         Ok(next)
     }
 
+    /// Records a piece inside face `f`.
     fn push_inside(&mut self, f: usize, from: End, to: End) {
-        if let Some(list) = self.pieces.get_mut(f) {
-            list.push(Piece {
-                from,
-                to,
-                along: false,
-            });
-        }
+        self.pieces[f].push(Piece {
+            from,
+            to,
+            along: false,
+        });
     }
 }
 

@@ -4,66 +4,23 @@ use crate::analysis::fixtures::NetBuilder;
 use curvenet_geom::mesh::PolyMesh;
 use curvenet_geom::surface::Surface;
 use curvenet_model::Curvenet;
+use curvenet_testkit::{Grid, Tube};
 use glam::{DQuat, DVec3, Vec3};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Tess {
-    Quads,
-    Triangles,
-}
+pub(crate) use curvenet_testkit::Tess;
 
-/// An `n × n` grid over the unit square in z = 0, as quads or split into triangles along the
-/// (i, j)–(i + 1, j + 1) diagonal.
+/// An `n × n` grid over the unit square in z = 0.
 pub(crate) fn grid(n: usize, tess: Tess) -> PolyMesh {
-    let mut points = Vec::new();
-    for j in 0..=n {
-        for i in 0..=n {
-            points.push(Vec3::new(i as f32 / n as f32, j as f32 / n as f32, 0.0));
-        }
-    }
-    let id = |i: usize, j: usize| (j * (n + 1) + i) as i32;
-    let (mut counts, mut indices) = (Vec::new(), Vec::new());
-    for j in 0..n {
-        for i in 0..n {
-            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
-            match tess {
-                Tess::Quads => {
-                    counts.push(4);
-                    indices.extend([a, b, c, d]);
-                }
-                Tess::Triangles => {
-                    counts.extend([3, 3]);
-                    indices.extend([a, b, c, a, c, d]);
-                }
-            }
-        }
-    }
-    PolyMesh::new(points, &counts, &indices).unwrap()
+    Grid::new(n as u32).extent(0.0, 1.0).tess(tess).mesh()
 }
 
 /// An open tube of radius `r` around the z axis, `around` quads around and `rings` along
 /// z ∈ [0, height].
 pub(crate) fn cylinder(around: usize, rings: usize, r: f32, height: f32) -> PolyMesh {
-    let mut points = Vec::new();
-    for j in 0..=rings {
-        for i in 0..around {
-            let a = std::f32::consts::TAU * i as f32 / around as f32;
-            points.push(Vec3::new(
-                r * a.cos(),
-                r * a.sin(),
-                height * j as f32 / rings as f32,
-            ));
-        }
-    }
-    let id = |i: usize, j: usize| (j * around + i % around) as i32;
-    let (mut counts, mut indices) = (Vec::new(), Vec::new());
-    for j in 0..rings {
-        for i in 0..around {
-            counts.push(4);
-            indices.extend([id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
-        }
-    }
-    PolyMesh::new(points, &counts, &indices).unwrap()
+    Tube::new(around as u32, rings as u32)
+        .span(0.0, height)
+        .radius(r)
+        .mesh()
 }
 
 /// The centre of the grid curvenets: off every grid line of the 20 × 20 and 40 × 40 grids (and

@@ -52,18 +52,17 @@ pub(crate) fn beyond(points: &[Vec3], samples: &[DVec3], radius: f64) -> Vec<u32
 /// the existing ones, in `pins` order) standing on that vertex. Vertices the curvenet already
 /// stands on are left alone; returns the vertices pinned.
 pub(crate) fn pin(cut: &mut CutMesh, pins: &[u32]) -> Vec<u32> {
+    // The cut is the crate's own, validated, and the pins are vertices of its mesh.
     let mut on_curve = vec![false; cut.vertex_rest.len()];
     for c in &cut.corners {
         if let (CornerSource::Constraint { .. }, Some(v)) = (c.source, c.on_vertex) {
-            if let Some(slot) = on_curve.get_mut(v as usize) {
-                *slot = true;
-            }
+            on_curve[v as usize] = true;
         }
     }
     let pins: Vec<u32> = pins
         .iter()
         .copied()
-        .filter(|&v| on_curve.get(v as usize) == Some(&false))
+        .filter(|&v| !on_curve[v as usize])
         .collect();
     let mut number = vec![u32::MAX; cut.vertex_rest.len()];
     for (j, &v) in pins.iter().enumerate() {
@@ -71,7 +70,8 @@ pub(crate) fn pin(cut: &mut CutMesh, pins: &[u32]) -> Vec<u32> {
     }
     for c in &mut cut.corners {
         if let CornerSource::Vertex(v) = c.source {
-            if let Some(&k) = number.get(v as usize).filter(|&&k| k != u32::MAX) {
+            let k = number[v as usize];
+            if k != u32::MAX {
                 c.source = CornerSource::sample(k);
                 c.on_vertex = Some(v);
             }
@@ -79,6 +79,14 @@ pub(crate) fn pin(cut: &mut CutMesh, pins: &[u32]) -> Vec<u32> {
     }
     cut.num_constraints += pins.len();
     pins
+}
+
+/// The targets of the pinned vertices `pins` on a mesh with vertex positions `points`: where
+/// they stand there.
+pub(crate) fn pin_targets(pins: &[u32], points: &[Vec3]) -> Vec<DVec3> {
+    pins.iter()
+        .map(|&v| points[v as usize].as_dvec3())
+        .collect()
 }
 
 #[cfg(test)]

@@ -88,7 +88,7 @@ fn curve_reproduction(mesh: &PolyMesh, d: &ProfileDeformer, posed_pool: &[Vec3])
     let out = run(d, posed_pool);
     let surface = Surface::new(mesh).unwrap();
     let posed = d.posed_samples(posed_pool).unwrap();
-    let bindings = d.sample_bindings();
+    let bindings = d.projected_samples();
     let mut anchors = Vec::new();
     for (curve, cs) in d.topology().curves.iter().zip(&d.sampling().curves) {
         let range = cs.range();
@@ -139,6 +139,28 @@ fn bent_curves_are_reproduced_by_the_mesh() {
     }
 }
 
+/// Sums of the normals of the faces left and right of the vertical arms through [`CENTRE`]: away
+/// from the junction and the arms' ends (0.08 to 0.22 from it along y), `dx` from the arms.
+fn beside_the_vertical_arms(
+    normals: &[(Vec3, DVec3)],
+    dx: std::ops::RangeInclusive<f64>,
+) -> (DVec3, DVec3) {
+    let x0 = f64::from(CENTRE.x);
+    let (mut left, mut right) = (DVec3::ZERO, DVec3::ZERO);
+    for (n, c) in normals {
+        let dy = (c.y - f64::from(CENTRE.y)).abs();
+        if !(0.08..=0.22).contains(&dy) || !dx.contains(&(c.x - x0).abs()) {
+            continue;
+        }
+        if c.x < x0 {
+            left += n.as_dvec3();
+        } else {
+            right += n.as_dvec3();
+        }
+    }
+    (left, right)
+}
+
 #[test]
 fn folding_one_side_makes_a_crease() {
     for (name, mesh) in meshes() {
@@ -147,23 +169,9 @@ fn folding_one_side_makes_a_crease() {
         let posed = pose(&cn, fold);
         let out = run(&d, &posed);
         let normals = face_normals(&mesh, &out);
-        let x0 = f64::from(CENTRE.x);
+        // Between half a cell and two cells from the vertical curve.
         let cell = 1.0 / 20.0;
-        // Faces beside the upper and lower arms of the vertical curve, away from the junction
-        // and the arms' ends, between half a cell and two cells from the curve.
-        let (mut left, mut right) = (DVec3::ZERO, DVec3::ZERO);
-        for (n, c) in &normals {
-            let dy = (c.y - f64::from(CENTRE.y)).abs();
-            let dx = c.x - x0;
-            if !(0.08..=0.22).contains(&dy) || !(0.5 * cell..=2.0 * cell).contains(&dx.abs()) {
-                continue;
-            }
-            if dx < 0.0 {
-                left += n.as_dvec3();
-            } else {
-                right += n.as_dvec3();
-            }
-        }
+        let (left, right) = beside_the_vertical_arms(&normals, 0.5 * cell..=2.0 * cell);
         let angle = left.angle_between(right).to_degrees();
         eprintln!("crease {name}: {angle:.2}° (left {left:?}, right {right:?})");
         assert!(angle > 60.0, "{name}: {angle}°");
@@ -275,20 +283,7 @@ fn a_tee_folds_both_sides_together() {
     let d = bind(&mesh, &cn);
     let posed = pose(&cn, fold);
     let out = run(&d, &posed);
-    let x0 = f64::from(CENTRE.x);
-    let (mut left, mut right) = (DVec3::ZERO, DVec3::ZERO);
-    for (n, c) in face_normals(&mesh, &out) {
-        let dy = (c.y - f64::from(CENTRE.y)).abs();
-        let dx = c.x - x0;
-        if !(0.08..=0.22).contains(&dy) || !(0.025..=0.1).contains(&dx.abs()) {
-            continue;
-        }
-        if dx < 0.0 {
-            left += n.as_dvec3();
-        } else {
-            right += n.as_dvec3();
-        }
-    }
+    let (left, right) = beside_the_vertical_arms(&face_normals(&mesh, &out), 0.025..=0.1);
     let angle = left.angle_between(right).to_degrees();
     let tilt = right.angle_between(DVec3::Z).to_degrees();
     eprintln!("tee fold: sides differ by {angle:.2}°, the stemless side tilts {tilt:.2}°");
@@ -318,7 +313,7 @@ fn islands_bind_and_do_nothing() {
     b.line(k[2], k[0]);
     let with_island = b.build();
     let d = bind(&mesh, &with_island);
-    let islands = d.sample_bindings().iter().filter(|s| s.island).count();
+    let islands = d.projected_samples().iter().filter(|s| s.island).count();
     assert!(islands >= 3, "{islands} island samples");
     let plain = bind(&mesh, &cross(0.3));
 

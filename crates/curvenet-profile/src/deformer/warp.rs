@@ -48,25 +48,44 @@ impl Anchor {
         }
     }
 
-    /// The anchored point on a copy of the mesh with vertex positions `points`.
+    /// The anchored point on a copy of the mesh with vertex positions `points`; `None` if a
+    /// vertex it weighs is out of range.
     pub fn at(&self, points: &[Vec3]) -> Option<DVec3> {
+        let mut weighed = self
+            .vertices
+            .iter()
+            .zip(self.weights)
+            .filter(|(_, w)| *w != 0.0);
+        weighed
+            .all(|(v, _)| (*v as usize) < points.len())
+            .then(|| self.on(points))
+    }
+
+    /// [`Anchor::at`] on a copy of the mesh the anchor was made on (every vertex in range).
+    pub(crate) fn on(&self, points: &[Vec3]) -> DVec3 {
         let mut out = DVec3::ZERO;
         for (v, w) in self.vertices.iter().zip(self.weights) {
+            // Skipped, not multiplied by zero: an unused vertex must not turn the point into NaN.
             if w != 0.0 {
-                out += points.get(*v as usize)?.as_dvec3() * w;
+                out += points[*v as usize].as_dvec3() * w;
             }
         }
-        Some(out)
+        out
     }
 
     /// The geometric normal (unnormalised) of the anchoring triangle on `points`; zero for a
-    /// vertex anchor or a degenerate triangle.
+    /// vertex anchor or a degenerate triangle, `None` if a vertex is out of range.
     pub fn normal(&self, points: &[Vec3]) -> Option<DVec3> {
-        let [a, b, c] = self
-            .vertices
-            .map(|v| points.get(v as usize).map(|p| p.as_dvec3()));
-        let (a, b, c) = (a?, b?, c?);
-        Some((b - a).cross(c - a))
+        self.vertices
+            .iter()
+            .all(|v| (*v as usize) < points.len())
+            .then(|| self.triangle_normal(points))
+    }
+
+    /// [`Anchor::normal`] on a copy of the mesh the anchor was made on.
+    pub(crate) fn triangle_normal(&self, points: &[Vec3]) -> DVec3 {
+        let [a, b, c] = self.vertices.map(|v| points[v as usize].as_dvec3());
+        (b - a).cross(c - a)
     }
 }
 

@@ -12,6 +12,7 @@
 //! at bind time (closed lips with coincident vertices) look exactly like a seam and are sewn
 //! where the curvenet reaches them; model a gap, or keep them in separate meshes.
 
+use crate::union_find::UnionFind;
 use curvenet_geom::mesh::PolyMesh;
 use glam::Vec3;
 use std::collections::HashMap;
@@ -31,15 +32,6 @@ type Key = [u32; 3];
 fn key(p: Vec3) -> Key {
     // +0.0 and -0.0 are one position.
     (p + Vec3::ZERO).to_array().map(f32::to_bits)
-}
-
-fn find(parent: &mut [u32], mut v: u32) -> u32 {
-    while parent[v as usize] != v {
-        let up = parent[parent[v as usize] as usize];
-        parent[v as usize] = up;
-        v = up;
-    }
-    v
 }
 
 impl Weld {
@@ -67,7 +59,7 @@ impl Weld {
                     .push((a, b));
             }
         }
-        let mut parent: Vec<u32> = (0..mesh.points.len() as u32).collect();
+        let mut seams = UnionFind::new(mesh.points.len());
         let mut welded_any = false;
         for (ends, here) in &by_ends {
             let Some(there) = by_ends.get(&(ends.1, ends.0)) else {
@@ -81,11 +73,7 @@ impl Weld {
                 continue;
             }
             for (u, v) in [(*a, *d), (*b, *c)] {
-                let (ru, rv) = (find(&mut parent, u), find(&mut parent, v));
-                if ru != rv {
-                    parent[ru.max(rv) as usize] = ru.min(rv);
-                    welded_any = true;
-                }
+                welded_any |= seams.union(u as usize, v as usize);
             }
         }
         if !welded_any {
@@ -95,7 +83,7 @@ impl Weld {
         let mut of_input = Vec::with_capacity(mesh.points.len());
         let mut first_input = Vec::new();
         for v in 0..mesh.points.len() as u32 {
-            let root = find(&mut parent, v) as usize;
+            let root = seams.find(v as usize);
             if index[root] == u32::MAX {
                 index[root] = first_input.len() as u32;
                 first_input.push(v);
@@ -144,6 +132,24 @@ impl Weld {
     pub fn scatter(&self, welded: &[Vec3], out: &mut [Vec3]) {
         for (o, &w) in out.iter_mut().zip(&self.of_input) {
             if let Some(p) = welded.get(w as usize) {
+                *o = *p;
+            }
+        }
+    }
+
+    /// As [`Weld::scatter`], except that the copies of the welded vertices `keep` names take
+    /// their own `incoming` positions: what the deformer leaves alone keeps each copy where it
+    /// came in, not at the mean the weld solved with.
+    pub(crate) fn scatter_keeping(
+        &self,
+        welded: &[Vec3],
+        incoming: &[Vec3],
+        keep: impl Fn(u32) -> bool,
+        out: &mut [Vec3],
+    ) {
+        self.scatter(welded, out);
+        for ((o, p), &w) in out.iter_mut().zip(incoming).zip(&self.of_input) {
+            if keep(w) {
                 *o = *p;
             }
         }

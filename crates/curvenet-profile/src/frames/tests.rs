@@ -1,5 +1,5 @@
 use super::*;
-use crate::analysis::fixtures::{star, up, NetBuilder};
+use crate::analysis::fixtures::{looped, star, up, NetBuilder};
 use crate::analysis::{analyse, Topology};
 use crate::sampling::{sample, Sampling};
 use curvenet_model::Curvenet;
@@ -95,20 +95,6 @@ fn h_net(twist: f32) -> NetBuilder {
         let k = b.knot(Vec3::new(2.0, 0.0, 0.0) + r * dir);
         b.line(y, k);
     }
-    b
-}
-
-/// A line with a loop on one intersection in its middle.
-fn looped() -> NetBuilder {
-    let mut b = NetBuilder::default();
-    let x = b.knot(Vec3::ZERO);
-    let left = b.knot(Vec3::new(-1.0, 0.0, 0.0));
-    let right = b.knot(Vec3::new(1.0, 0.0, 0.0));
-    let top = b.knot(Vec3::new(0.0, 2.0, 0.0));
-    b.line(left, x);
-    b.line(x, right);
-    b.curve(x, Vec3::new(0.5, 0.5, 0.0), Vec3::new(0.5, 1.5, 0.0), top);
-    b.curve(top, Vec3::new(-0.5, 1.5, 0.0), Vec3::new(-0.5, 0.5, 0.0), x);
     b
 }
 

@@ -1,7 +1,8 @@
 //! The cut mesh as the solver takes it: faces as runs of corners, each corner copying an input
 //! vertex or interpolating constraint values.
 
-use super::{sparse, SolveError};
+use super::sparse::sparse;
+use super::SolveError;
 use faer::sparse::{SparseColMat, Triplet};
 use glam::DVec3;
 

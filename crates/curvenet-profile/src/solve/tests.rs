@@ -1,5 +1,6 @@
 use super::*;
-use crate::laplacian::tests::{mixed_planar_patch, Lcg};
+use crate::laplacian::tests::mixed_planar_patch;
+use curvenet_testkit::{Rng, Tube};
 use glam::DQuat;
 
 /// A grid of nx × ny vertices (spacing h) cut by a straight curve at height y0, strictly between
@@ -245,12 +246,12 @@ fn identity_reproduces_the_rest_pose() {
 
 #[test]
 fn rigid_motion_moves_every_vertex_rigidly() {
-    let mut rng = Lcg(21);
+    let mut rng = Rng::lcg(21);
     for (name, mesh, xc) in meshes() {
         let solver = ProfileSolver::new(&mesh, &SolveOptions::default()).unwrap();
         for _ in 0..3 {
-            let r = DMat3::from_quat(DQuat::from_scaled_axis(2.0 * rng.vec3()));
-            let t = 5.0 * rng.vec3();
+            let r = DMat3::from_quat(DQuat::from_scaled_axis(2.0 * rng.dvec3(-1.0, 1.0)));
+            let t = 5.0 * rng.dvec3(-1.0, 1.0);
             let x: Vec<DVec3> = xc.iter().map(|p| r * *p + t).collect();
             let (got, ws) = run(&solver, &vec![r; xc.len()], &x);
             assert_moved(&solver, &mesh, &got, |p| r * p + t, 1e-9, name);
@@ -263,7 +264,7 @@ fn rigid_motion_moves_every_vertex_rigidly() {
 
 #[test]
 fn uniform_scale_and_general_affine_maps_are_exact() {
-    let mut rng = Lcg(22);
+    let mut rng = Rng::lcg(22);
     for (name, mesh, xc) in meshes() {
         let solver = ProfileSolver::new(&mesh, &SolveOptions::default()).unwrap();
         let mut maps = vec![
@@ -278,7 +279,7 @@ fn uniform_scale_and_general_affine_maps_are_exact() {
             DVec3::new(0.1, 0.5, 1.7),
         ));
         for m in maps {
-            let t = rng.vec3();
+            let t = rng.dvec3(-1.0, 1.0);
             let x: Vec<DVec3> = xc.iter().map(|p| m * *p + t).collect();
             let (got, _) = run(&solver, &vec![m; xc.len()], &x);
             assert_moved(&solver, &mesh, &got, |p| m * p + t, 1e-9, name);
@@ -442,7 +443,7 @@ fn a_per_frame_rest_pose_replaces_the_projection_pose() {
     let vertices: Vec<DVec3> = g.mesh.vertex_rest.iter().map(|p| r * *p + t).collect();
     let x: Vec<DVec3> = g.constraint_rest.iter().map(|p| r * *p + t).collect();
     let mut ws = solver.workspace().unwrap();
-    let rest = RestPose {
+    let rest = RestGeometry {
         corners: &corners,
         vertices: &vertices,
     };
@@ -501,22 +502,30 @@ fn degenerate_faces_fall_back_without_nans() {
     );
 }
 
+/// The identity plus a random matrix of entries in `[-scale, scale)`.
+fn near_identity(rng: &mut Rng, scale: f64) -> DMat3 {
+    let cols = [
+        rng.dvec3(-1.0, 1.0),
+        rng.dvec3(-1.0, 1.0),
+        rng.dvec3(-1.0, 1.0),
+    ];
+    DMat3::IDENTITY + DMat3::from_cols(cols[0], cols[1], cols[2]) * scale
+}
+
 #[test]
 fn workspaces_are_reusable_across_frames() {
     let g = cut_grid(9, 7, 3, 2, false);
     let solver = ProfileSolver::new(&g.mesh, &SolveOptions::default()).unwrap();
-    let mut rng = Lcg(5);
+    let mut rng = Rng::lcg(5);
     let frames: Vec<(Vec<DMat3>, Vec<DVec3>)> = (0..3)
         .map(|_| {
             let f: Vec<DMat3> = (0..g.constraint_rest.len())
-                .map(|_| {
-                    DMat3::IDENTITY + DMat3::from_cols(rng.vec3(), rng.vec3(), rng.vec3()) * 0.2
-                })
+                .map(|_| near_identity(&mut rng, 0.2))
                 .collect();
             let x: Vec<DVec3> = g
                 .constraint_rest
                 .iter()
-                .map(|p| *p + 0.3 * rng.vec3())
+                .map(|p| *p + 0.3 * rng.dvec3(-1.0, 1.0))
                 .collect();
             (f, x)
         })
@@ -634,7 +643,7 @@ fn bad_frames_are_refused() {
         solver.poisson(&g.constraint_rest[1..], None, &mut ws),
         Err(SolveError::InputLength { what: "x_c", .. })
     ));
-    let short = RestPose {
+    let short = RestGeometry {
         corners: &[],
         vertices: &g.mesh.vertex_rest,
     };
@@ -656,7 +665,7 @@ fn bad_frames_are_refused() {
 
 #[test]
 fn two_threads_give_the_same_bits() {
-    let mut rng = Lcg(8);
+    let mut rng = Rng::lcg(8);
     for (name, mesh, xc) in meshes() {
         let one = ProfileSolver::new(&mesh, &SolveOptions::default()).unwrap();
         let two = ProfileSolver::new(
@@ -667,17 +676,14 @@ fn two_threads_give_the_same_bits() {
             },
         )
         .unwrap();
-        let f: Vec<DMat3> = xc
-            .iter()
-            .map(|_| DMat3::IDENTITY + DMat3::from_cols(rng.vec3(), rng.vec3(), rng.vec3()) * 0.3)
-            .collect();
-        let x: Vec<DVec3> = xc.iter().map(|p| *p + 0.2 * rng.vec3()).collect();
+        let f: Vec<DMat3> = xc.iter().map(|_| near_identity(&mut rng, 0.3)).collect();
+        let x: Vec<DVec3> = xc.iter().map(|p| *p + 0.2 * rng.dvec3(-1.0, 1.0)).collect();
         let (a, wa) = run(&one, &f, &x);
         let (b, wb) = run(&two, &f, &x);
         assert_eq!(a, b, "{name}");
         assert_eq!(wa.vertex_gradients(), wb.vertex_gradients(), "{name}");
         // And the split solver is exact too.
-        let r = DMat3::from_quat(DQuat::from_scaled_axis(rng.vec3()));
+        let r = DMat3::from_quat(DQuat::from_scaled_axis(rng.dvec3(-1.0, 1.0)));
         let moved: Vec<DVec3> = xc.iter().map(|p| r * *p).collect();
         let (c, _) = run(&two, &vec![r; xc.len()], &moved);
         assert_moved(&two, &mesh, &c, |p| r * p, 1e-9, name);
@@ -688,37 +694,19 @@ fn two_threads_give_the_same_bits() {
 fn twisting_one_end_of_a_cylinder_twists_smoothly_in_between() {
     // Bottom and top rings on the curvenet (one side each: the mesh's), the rest free.
     let (around, rows) = (24usize, 13usize);
-    let radius = 1.0;
-    let mut vertex_rest = Vec::new();
-    for j in 0..rows {
-        for i in 0..around {
-            let a = i as f64 * std::f64::consts::TAU / around as f64;
-            vertex_rest.push(DVec3::new(
-                radius * a.cos(),
-                radius * a.sin(),
-                0.25 * j as f64,
-            ));
-        }
-    }
+    let tube = Tube::new_f64(around as u32, rows as u32 - 1).span(0.0, 3.0);
+    let vertex_rest = tube.points();
     let ring = |v: usize| match v / around {
         0 => Some((v % around) as u32),
         j if j == rows - 1 => Some((around + v % around) as u32),
         _ => None,
     };
     let mut mesh = CutMesh::new(vertex_rest.clone(), 2 * around);
-    for j in 0..rows - 1 {
-        for i in 0..around {
-            let ids = [
-                j * around + i,
-                j * around + (i + 1) % around,
-                (j + 1) * around + (i + 1) % around,
-                (j + 1) * around + i,
-            ];
-            mesh.push_face(ids.map(|v| match ring(v) {
-                Some(c) => Corner::sample(c, vertex_rest[v]).on_vertex(v as u32),
-                None => Corner::vertex(v as u32, vertex_rest[v]),
-            }));
-        }
+    for quad in tube.quads() {
+        mesh.push_face(quad.map(|v| match ring(v as usize) {
+            Some(c) => Corner::sample(c, vertex_rest[v as usize]).on_vertex(v),
+            None => Corner::vertex(v, vertex_rest[v as usize]),
+        }));
     }
     let solver = ProfileSolver::new(&mesh, &SolveOptions::default()).unwrap();
     let theta = std::f64::consts::FRAC_PI_2;
@@ -766,9 +754,9 @@ fn the_simd_and_plain_solves_agree_to_the_bit_and_solve_k() {
     let solver = ProfileSolver::new(&g.mesh, &SolveOptions::default()).unwrap();
     let factor = solver.factor.as_ref().unwrap();
     let n = solver.num_unknowns();
-    let mut rng = Lcg(17);
+    let mut rng = Rng::lcg(17);
     let b: Vec<[f64; 9]> = (0..n)
-        .map(|_| std::array::from_fn(|_| rng.signed()))
+        .map(|_| std::array::from_fn(|_| rng.range_f64(-1.0, 1.0)))
         .collect();
     let mut tmp = vec![[0.0; 9]; factor.layout.scratch_rows()];
     let (mut x, mut y) = (b.clone(), b.clone());
@@ -856,7 +844,7 @@ fn corner_offsets_make_crossings_off_the_chord_exact() {
         .collect();
     let vertices: Vec<DVec3> = g.mesh.vertex_rest.iter().map(|p| r * *p + t).collect();
     let mut ws = solver.workspace().unwrap();
-    let rest = RestPose {
+    let rest = RestGeometry {
         corners: &corners,
         vertices: &vertices,
     };

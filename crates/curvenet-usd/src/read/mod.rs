@@ -8,6 +8,7 @@
 
 use crate::error::UsdError;
 use crate::schema;
+use crate::tokens::UsdToken;
 use crate::value::{self, typed};
 use curvenet_model::{JointPose, TimeRange};
 use glam::DMat4;
@@ -18,7 +19,13 @@ use openusd_schemas::geom::XformCache;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+mod overlay;
 mod prims;
+mod raw;
+#[cfg(test)]
+mod tests;
+
+pub use raw::RawCurvenet;
 
 /// openusd's reasons for refusing a file, minus the Rust type names some of them carry (which
 /// mean nothing to a rigger).
@@ -41,6 +48,48 @@ pub struct StageReader {
 
 impl StageReader {
     pub fn open(path: &Path) -> Result<StageReader, UsdError> {
+        StageReader::open_with_overrides(path, &[])
+    }
+
+    /// Opens `path` with the layers in `overrides` (file path, usda text) read from the given
+    /// text instead of from disk: a stage as it would compose after saving pending edits, with
+    /// nothing written. A layer there need not exist yet (a new rig layer), the root included.
+    pub fn open_with_overrides(
+        path: &Path,
+        overrides: &[(PathBuf, String)],
+    ) -> Result<StageReader, UsdError> {
+        let root_overridden = {
+            let id = overlay::identifier(path);
+            overrides.iter().any(|(p, _)| overlay::identifier(p) == id)
+        };
+        if !root_overridden {
+            StageReader::check_file(path)?;
+        }
+        let text = path.to_string_lossy();
+        let mut builder = usd::Stage::builder()
+            .schema_registry(schema::registry().map_err(|e| UsdError::file(path, e))?);
+        if !overrides.is_empty() {
+            builder = builder.resolver(overlay::OverlayResolver::new(overrides));
+        }
+        let stage = builder.open(&text).map_err(|e| {
+            UsdError::file(
+                path,
+                format!(
+                    "cannot open as USD: {}",
+                    describe_open_error(&e.to_string())
+                ),
+            )
+        })?;
+        Ok(StageReader {
+            stage,
+            file: path.to_path_buf(),
+            queries: HashMap::new(),
+            xforms: XformCache::new(TimeCode::new(0.0)),
+        })
+    }
+
+    /// The messages a user gets for a path that cannot be a stage, before openusd's own.
+    fn check_file(path: &Path) -> Result<(), UsdError> {
         if !path.exists() {
             return Err(UsdError::file(path, "file not found"));
         }
@@ -53,33 +102,29 @@ impl StageReader {
                 "cannot open as USD: the file is empty",
             ));
         }
-        let text = path.to_string_lossy();
-        let stage = usd::Stage::builder()
-            .schema_registry(schema::registry().map_err(|e| UsdError::file(path, e))?)
-            .open(&text)
-            .map_err(|e| {
-                UsdError::file(
-                    path,
-                    format!(
-                        "cannot open as USD: {}",
-                        describe_open_error(&e.to_string())
-                    ),
-                )
-            })?;
-        Ok(StageReader {
-            stage,
-            file: path.to_path_buf(),
-            queries: HashMap::new(),
-            xforms: XformCache::new(TimeCode::new(0.0)),
-        })
+        Ok(())
     }
 
     pub fn file(&self) -> &Path {
         &self.file
     }
 
-    pub fn stage(&self) -> &usd::Stage {
+    /// The stage itself, for the writers in this crate; nothing outside it sees openusd.
+    pub(crate) fn stage(&self) -> &usd::Stage {
         &self.stage
+    }
+
+    /// The identifiers of the root layer stack (session layers, the root layer, its sublayers),
+    /// strongest first.
+    pub fn layer_stack(&self) -> Vec<String> {
+        self.stage.layer_stack()
+    }
+
+    /// Whether a prim is defined at `path` (a `def` composes there, not only `over`s).
+    pub fn is_defined(&self, path: &str) -> bool {
+        self.stage
+            .prim(path)
+            .is_ok_and(|p| p.is_defined().unwrap_or(false))
     }
 
     /// Composition problems openusd recovered from (missing sublayers, unresolved references).
@@ -133,6 +178,12 @@ impl StageReader {
         }
     }
 
+    /// A `float[]` attribute's default value, if authored; another type is an error naming the
+    /// property.
+    pub fn float_array(&self, prim: &str, name: &str) -> Result<Option<Vec<f32>>, UsdError> {
+        self.typed(prim, name, "float[]")
+    }
+
     fn required<T: TryFrom<Value>>(
         &self,
         prim: &str,
@@ -179,6 +230,20 @@ impl StageReader {
             ));
         }
         Ok(t.as_str().to_string())
+    }
+
+    /// A token-valued curvenet schema property as the model's enum.
+    fn schema_enum<T: UsdToken>(&self, prim: &str, name: &str) -> Result<T, UsdError> {
+        let t = self.schema_token(prim, name)?;
+        // The schema's allowed tokens are the enum's (a test in `tokens` holds them together).
+        T::from_token(&t).ok_or_else(|| {
+            let allowed: Vec<&str> = T::TOKENS.iter().map(|(_, t)| *t).collect();
+            self.err_prop(
+                prim,
+                name,
+                format!("is \"{t}\"; allowed: {}", allowed.join(", ")),
+            )
+        })
     }
 
     fn metadata<T>(&self, prim: &str, name: &str, key: &str) -> Result<Option<T>, UsdError>

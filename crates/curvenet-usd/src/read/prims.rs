@@ -5,14 +5,14 @@
 use super::StageReader;
 use crate::error::UsdError;
 use crate::schema;
+use crate::tokens;
 use crate::value::{self, typed};
 use curvenet_geom::PolyMesh;
+use curvenet_geom::{Boundary, Scheme, Tags, TriangleRule};
 use curvenet_model::{
-    AdjustmentPrim, AnimationPrim, Basis, Curvenet, CurvenetPrim, DeformerMethod, Influences,
-    MeshPrim, NormalsPrimvar, ProfileParams, RestPose, Scene, SkelBinding, Skeleton, SkeletonPrim,
-    Subdivision, WireParams,
+    AdjustmentPrim, AnimationPrim, Curvenet, CurvenetPrim, Influences, MeshPrim, NormalsPrimvar,
+    ProfileParams, Scene, SkelBinding, Skeleton, SkeletonPrim, WireParams,
 };
-use curvenet_subdiv::{Boundary, Tags, TriangleRule};
 use glam::DMat4;
 use openusd::gf;
 use openusd::sdf::Value;
@@ -82,9 +82,11 @@ impl StageReader {
         }
         // UsdGeom's fallbacks when unauthored.
         let up_axis = self
-            .root_metadata_token("upAxis")
+            .root_metadata_token(tokens::UP_AXIS)
             .unwrap_or_else(|| "Y".to_string());
-        let meters_per_unit = self.root_metadata_double("metersPerUnit").unwrap_or(0.01);
+        let meters_per_unit = self
+            .root_metadata_double(tokens::METERS_PER_UNIT)
+            .unwrap_or(0.01);
         Ok((
             Scene {
                 source: self.file.display().to_string(),
@@ -240,10 +242,10 @@ impl StageReader {
         })?;
         let scheme: Option<openusd::tf::Token> = self.typed(path, "subdivisionScheme", "token")?;
         let subdivision = match scheme.as_ref().map(|t| t.as_str()) {
-            None | Some("catmullClark") => Subdivision::CatmullClark,
-            Some("none") => Subdivision::None,
-            Some("loop") => Subdivision::Loop,
-            Some("bilinear") => Subdivision::Bilinear,
+            None | Some("catmullClark") => Scheme::CatmullClark,
+            Some("none") => Scheme::None,
+            Some("loop") => Scheme::Loop,
+            Some("bilinear") => Scheme::Bilinear,
             Some(other) => {
                 return Err(self.err_prop(
                     path,
@@ -310,7 +312,7 @@ impl StageReader {
                 .typed::<Vec<f32>>(path, name, "float[]")?
                 .unwrap_or_default())
         };
-        let (creases, corners) = Tags::from_usd(
+        let (creases, corners) = Tags::from_chains(
             points,
             &ints("creaseIndices")?,
             &ints("creaseLengths")?,
@@ -318,7 +320,7 @@ impl StageReader {
             &ints("cornerIndices")?,
             &floats("cornerSharpnesses")?,
         )
-        .map_err(|e| self.err_prop(path, e.array.usd_name(), e.message))?;
+        .map_err(|e| self.err_prop(path, crate::tokens::tag_array(e.array), e.message))?;
         Ok(Tags {
             boundary,
             triangle_rule,
@@ -514,22 +516,13 @@ impl StageReader {
         meshes: &[MeshPrim],
     ) -> Result<CurvenetPrim, UsdError> {
         let points = self.points(path)?;
-        let si = "curvenet:splineIndices";
-        let indices: Vec<i32> = self.typed(path, si, "int[]")?.unwrap_or_default();
-        let splines = Curvenet::splines_from_indices(&indices, points.len())
-            .map_err(|e| self.err_prop(path, si, e))?;
-        let basis = match self.schema_token(path, "curvenet:basis")?.as_str() {
-            "catmullRom" => Basis::CatmullRom,
-            _ => Basis::Bezier,
-        };
-        let deformer = match self.schema_token(path, "curvenet:deformer")?.as_str() {
-            "wire" => DeformerMethod::Wire,
-            _ => DeformerMethod::Profile,
-        };
-        let rest_pose = match self.schema_token(path, "curvenet:restPose")?.as_str() {
-            "preceding" => RestPose::Preceding,
-            _ => RestPose::Projection,
-        };
+        let indices: Vec<i32> = self
+            .typed(path, tokens::SPLINE_INDICES, "int[]")?
+            .unwrap_or_default();
+        let splines = Curvenet::splines_from_indices(&indices, points.len()).map_err(|e| {
+            let prop = tokens::param_property(e.param());
+            self.err_prop(path, prop, spelled_out(prop, &e))
+        })?;
         let f = |name: &str| -> Result<f32, UsdError> {
             let v: f32 = self.schema_value(path, name, "float")?;
             if v.is_finite() {
@@ -544,44 +537,38 @@ impl StageReader {
         let curvenet = Curvenet {
             points,
             splines,
-            basis,
-            samples_per_spline: self.schema_value(path, "curvenet:samplesPerSpline", "int")?,
-            deformer,
-            rest_pose,
-            order: self.schema_value(path, "curvenet:order", "int")?,
-            envelope: f("curvenet:envelope")?,
-            surface_tolerance: f("curvenet:surfaceTolerance")?,
+            basis: self.schema_enum(path, tokens::BASIS)?,
+            samples_per_spline: self.schema_value(path, tokens::SAMPLES_PER_SPLINE, "int")?,
+            deformer: self.schema_enum(path, tokens::DEFORMER)?,
+            rest_pose: self.schema_enum(path, tokens::REST_POSE)?,
+            order: self.schema_value(path, tokens::ORDER, "int")?,
+            envelope: f(tokens::ENVELOPE)?,
+            surface_tolerance: f(tokens::SURFACE_TOLERANCE)?,
             profile: ProfileParams {
-                dropoff_distance: {
-                    let d = f("curvenet:profile:dropoffDistance")?;
-                    if d < 0.0 {
-                        return Err(self.err_prop(
-                            path,
-                            "curvenet:profile:dropoffDistance",
-                            format!("is {d}; it must be at least 0 (0: no limit)"),
-                        ));
-                    }
-                    d
-                },
+                dropoff_distance: f(tokens::PROFILE_DROPOFF_DISTANCE)?,
             },
             wire: WireParams {
-                dropoff_distance: f("curvenet:wire:dropoffDistance")?,
-                spline_dropoff_distances: floats("curvenet:wire:splineDropoffDistances")?,
-                scale: f("curvenet:wire:scale")?,
-                spline_scales: floats("curvenet:wire:splineScales")?,
-                rotation: f("curvenet:wire:rotation")?,
-                tension: f("curvenet:wire:tension")?,
-                crossing_effect: f("curvenet:wire:crossingEffect")?,
-                local_influence: f("curvenet:wire:localInfluence")?,
+                dropoff_distance: f(tokens::WIRE_DROPOFF_DISTANCE)?,
+                spline_dropoff_distances: floats(tokens::WIRE_SPLINE_DROPOFF_DISTANCES)?,
+                scale: f(tokens::WIRE_SCALE)?,
+                spline_scales: floats(tokens::WIRE_SPLINE_SCALES)?,
+                rotation: f(tokens::WIRE_ROTATION)?,
+                tension: f(tokens::WIRE_TENSION)?,
+                crossing_effect: f(tokens::WIRE_CROSSING_EFFECT)?,
+                local_influence: f(tokens::WIRE_LOCAL_INFLUENCE)?,
             },
         };
-        let surface = match self.targets(path, "curvenet:surface")?.as_slice() {
+        // Once, here, for every consumer: a deformer then binds only values it can use.
+        curvenet
+            .validate()
+            .map_err(|e| self.err_prop(path, tokens::param_property(e.param), e.message))?;
+        let surface = match self.targets(path, tokens::SURFACE)?.as_slice() {
             [] => None,
             [one] => {
                 if !meshes.iter().any(|m| &m.path == one) {
                     return Err(self.err_prop(
                         path,
-                        "curvenet:surface",
+                        tokens::SURFACE,
                         format!("targets {one}, which is not a Mesh"),
                     ));
                 }
@@ -590,7 +577,7 @@ impl StageReader {
             many => {
                 return Err(self.err_prop(
                     path,
-                    "curvenet:surface",
+                    tokens::SURFACE,
                     format!("has {} targets; it needs exactly one", many.len()),
                 ))
             }
@@ -603,6 +590,16 @@ impl StageReader {
             surface,
             binding,
         })
+    }
+}
+
+/// The model's message with the array named in front (`curvenet:splineIndices[5] = 40 is out of
+/// range…`, `curvenet:splineIndices has 7 entries…`), as the reader's messages read.
+fn spelled_out(prop: &str, e: &impl std::fmt::Display) -> String {
+    let message = e.to_string();
+    match message.starts_with('[') {
+        true => format!("{prop}{message}"),
+        false => format!("{prop} {message}"),
     }
 }
 

@@ -8,16 +8,34 @@ use openusd::sdf::Value;
 
 /// An array's element type: its scalar and how many scalars each element has.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Kind {
+pub enum Kind {
     Float(usize),
     Double(usize),
 }
 
 impl Kind {
-    pub(crate) fn components(self) -> usize {
+    pub fn components(self) -> usize {
         match self {
             Kind::Float(n) | Kind::Double(n) => n,
         }
+    }
+}
+
+/// A float or double array as flat `f32` scalars, with its element type.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FloatArray {
+    pub kind: Kind,
+    pub data: Vec<f32>,
+}
+
+impl FloatArray {
+    /// The array `v` holds, or `None` for a type that cannot be interpolated (ints, tokens, …).
+    pub(crate) fn from_value(v: &Value) -> Option<FloatArray> {
+        to_floats(v).map(|(kind, data)| FloatArray { kind, data })
+    }
+
+    pub(crate) fn into_value(self) -> Value {
+        from_floats(self.kind, self.data)
     }
 }
 
@@ -26,7 +44,7 @@ fn widen(v: &[f64]) -> Vec<f32> {
 }
 
 /// The array's scalars, or `None` for a type that cannot be interpolated (ints, tokens, …).
-pub(crate) fn to_floats(v: &Value) -> Option<(Kind, Vec<f32>)> {
+fn to_floats(v: &Value) -> Option<(Kind, Vec<f32>)> {
     use bytemuck::cast_slice;
     Some(match v {
         Value::FloatVec(a) => (Kind::Float(1), a.clone()),
@@ -42,7 +60,7 @@ pub(crate) fn to_floats(v: &Value) -> Option<(Kind, Vec<f32>)> {
 }
 
 /// The array of `kind` holding `data` (whose length is a multiple of the components).
-pub(crate) fn from_floats(kind: Kind, data: Vec<f32>) -> Value {
+fn from_floats(kind: Kind, data: Vec<f32>) -> Value {
     let d = |data: &[f32]| -> Vec<f64> { data.iter().map(|&x| x as f64).collect() };
     match kind {
         Kind::Float(1) => Value::FloatVec(data),
@@ -58,28 +76,6 @@ pub(crate) fn from_floats(kind: Kind, data: Vec<f32>) -> Value {
         }
         Kind::Double(_) => {
             Value::Vec4dVec(bytemuck::cast_slice::<f64, gf::Vec4d>(&d(&data)).to_vec())
-        }
-    }
-}
-
-/// Each element of `values` (`width` scalars each) picked by `indices`: an indexed primvar made
-/// plain. `None` when an index is out of range.
-pub(crate) fn flatten(values: &[f32], width: usize, indices: &[i32]) -> Option<Vec<f32>> {
-    let count = values.len() / width.max(1);
-    let mut out = Vec::with_capacity(indices.len() * width);
-    for &i in indices {
-        let i = usize::try_from(i).ok().filter(|&i| i < count)?;
-        out.extend_from_slice(&values[i * width..(i + 1) * width]);
-    }
-    Some(out)
-}
-
-/// Scales each 3-vector of `data` to unit length (refined normals are blends of unit vectors).
-pub(crate) fn normalize3(data: &mut [f32]) {
-    for v in data.chunks_exact_mut(3) {
-        let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        if len > 0.0 {
-            v.iter_mut().for_each(|c| *c /= len);
         }
     }
 }
@@ -106,16 +102,5 @@ mod tests {
             assert_eq!(from_floats(kind, data), v);
         }
         assert!(to_floats(&Value::IntVec(vec![1])).is_none());
-    }
-
-    #[test]
-    fn indexed_values_flatten() {
-        let v = [0.0, 0.1, 1.0, 1.1];
-        assert_eq!(
-            flatten(&v, 2, &[1, 0, 1]),
-            Some(vec![1.0, 1.1, 0.0, 0.1, 1.0, 1.1])
-        );
-        assert_eq!(flatten(&v, 2, &[2]), None);
-        assert_eq!(flatten(&v, 2, &[-1]), None);
     }
 }

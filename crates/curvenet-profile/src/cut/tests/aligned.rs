@@ -79,8 +79,8 @@ fn aligned_cases() -> Vec<Case> {
 }
 
 /// The vertices (by index) a binding puts on the curvenet.
-fn curve_vertices(b: &Binding) -> Vec<u32> {
-    let mut out: Vec<u32> = b.cut.corners.iter().filter_map(|c| c.on_vertex).collect();
+fn curve_vertices(b: &Cut) -> Vec<u32> {
+    let mut out: Vec<u32> = b.mesh.corners.iter().filter_map(|c| c.on_vertex).collect();
     out.sort_unstable();
     out.dedup();
     out
@@ -88,7 +88,7 @@ fn curve_vertices(b: &Binding) -> Vec<u32> {
 
 #[test]
 fn aligned_cases_bind_tile_and_solve_on_every_mesh() {
-    for kind in [Kind::Quads, Kind::Triangles, Kind::Mixed] {
+    for kind in [Tess::Quads, Tess::Triangles, Tess::Mixed] {
         let mesh = grid(N, kind);
         for (name, curves) in aligned_cases() {
             let what = format!("{kind:?}, {name}");
@@ -97,7 +97,7 @@ fn aligned_cases_bind_tile_and_solve_on_every_mesh() {
                 .unwrap_or_else(|e| panic!("{what}: {e}"));
             assert!(b.samples.iter().all(|s| !s.island), "{what}");
             assert!(
-                b.cut
+                b.mesh
                     .corners
                     .iter()
                     .any(|c| matches!(c.source, CornerSource::Constraint { .. })),
@@ -119,7 +119,7 @@ fn aligned_cases_bind_tile_and_solve_on_every_mesh() {
                 b.crossings.len(),
                 curve_vertices(&b).len(),
                 mesh.num_faces(),
-                b.cut.num_faces()
+                b.mesh.num_faces()
             );
         }
     }
@@ -127,11 +127,11 @@ fn aligned_cases_bind_tile_and_solve_on_every_mesh() {
 
 #[test]
 fn a_curve_along_edges_cuts_along_them_and_owns_their_vertices() {
-    let mesh = grid(N, Kind::Quads);
+    let mesh = grid(N, Tess::Quads);
     let (s, pos) = sampling(&[(line(p(0.1, 0.5), p(0.9, 0.5), 17), false, None, None)]);
     let b = bind(&mesh, &s, &pos, &BindOptions::default()).unwrap();
     // Nothing new inside faces: the faces are the input's, their corners re-sourced.
-    assert_eq!(b.cut.num_faces(), mesh.num_faces());
+    assert_eq!(b.mesh.num_faces(), mesh.num_faces());
     // Samples on vertices and on edge interiors, crossings at the vertices between samples.
     let on_vertex = b
         .samples
@@ -153,7 +153,7 @@ fn a_curve_along_edges_cuts_along_them_and_owns_their_vertices() {
     let row = 4 * (N + 1);
     let expected: Vec<u32> = (1..N).map(|i| (row + i) as u32).collect();
     assert_eq!(curve_vertices(&b), expected);
-    let solver = ProfileSolver::new(&b.cut, &SolveOptions::default()).unwrap();
+    let solver = ProfileSolver::new(&b.mesh, &SolveOptions::default()).unwrap();
     for &v in &expected {
         assert_eq!(
             solver.vertex_role(v as usize),
@@ -161,8 +161,8 @@ fn a_curve_along_edges_cuts_along_them_and_owns_their_vertices() {
         );
     }
     // Faces above the line read the left side (N × t = +y for a curve walking +x), below the right.
-    for f in 0..b.cut.num_faces() {
-        let corners = b.cut.face(f).unwrap();
+    for f in 0..b.mesh.num_faces() {
+        let corners = b.mesh.face(f).unwrap();
         let centre: DVec3 = corners.iter().map(|c| c.rest).sum::<DVec3>() / corners.len() as f64;
         for c in corners {
             if let CornerSource::Constraint { a, .. } = c.source {
@@ -179,7 +179,7 @@ fn a_curve_along_edges_cuts_along_them_and_owns_their_vertices() {
 fn a_curve_through_a_hexagon_flat_corner_splits_it() {
     // On the mixed mesh's hexagon row (y ∈ [2/8, 3/8]) the line x = 3/8 has no edge: the curve
     // enters the hexagon at one flat corner (a vertex) and leaves at the other.
-    let mesh = grid(N, Kind::Mixed);
+    let mesh = grid(N, Tess::Mixed);
     let (s, pos) = sampling(&[(line(p(0.375, 0.05), p(0.375, 0.95), 19), false, None, None)]);
     let b = bind(&mesh, &s, &pos, &BindOptions::default()).unwrap();
     check_binding("hexagon", &mesh, &s, &b);
@@ -199,7 +199,7 @@ fn a_curve_through_a_hexagon_flat_corner_splits_it() {
 
 #[test]
 fn a_curve_along_the_boundary_binds_one_sided() {
-    for kind in [Kind::Quads, Kind::Triangles, Kind::Mixed] {
+    for kind in [Tess::Quads, Tess::Triangles, Tess::Mixed] {
         let mesh = grid(N, kind);
         let what = format!("{kind:?}, boundary");
         let (s, pos) = sampling(&[(line(p(0.1, 0.0), p(0.9, 0.0), 17), false, None, None)]);
@@ -207,7 +207,7 @@ fn a_curve_along_the_boundary_binds_one_sided() {
         check_cut(&what, &mesh, &s, &b);
         check_solver(&what, &mesh, &b);
         // Only the left side (inside the mesh, +y) is read, except at the tips on the edge.
-        for c in &b.cut.corners {
+        for c in &b.mesh.corners {
             if let CornerSource::Constraint { a, .. } = c.source {
                 if a / 2 != 0 && a / 2 != 16 {
                     assert_eq!(a % 2, 0, "{what}: {c:?}");
@@ -220,7 +220,7 @@ fn a_curve_along_the_boundary_binds_one_sided() {
 #[test]
 fn a_crack_ending_on_an_edge_reads_one_side_beyond_its_tip() {
     // The tip (0.5, 0.3) lies on the vertical edge x = 4/8; the curve comes from the left.
-    let mesh = grid(N, Kind::Quads);
+    let mesh = grid(N, Tess::Quads);
     let (s, pos) = sampling(&[(line(p(0.2031, 0.2717), p(0.5, 0.3), 9), false, None, None)]);
     let b = bind(&mesh, &s, &pos, &BindOptions::default()).unwrap();
     assert!(matches!(
@@ -274,9 +274,9 @@ fn self_distance(corners: &[DVec3]) -> f64 {
 /// is no internal failure.
 #[test]
 fn random_snapped_polylines_bind_unless_they_cross_themselves() {
-    let mut rng = crate::laplacian::tests::Lcg(0x5eed_cafe);
+    let mut rng = curvenet_testkit::Rng::lcg(0x5eed_cafe);
     let (mut bound, mut refused) = (0, 0);
-    for kind in [Kind::Quads, Kind::Triangles, Kind::Mixed] {
+    for kind in [Tess::Quads, Tess::Triangles, Tess::Mixed] {
         let mesh = grid(N, kind);
         for trial in 0..150 {
             let snap = |x: f64| (x * N as f64).round() / N as f64;
@@ -336,27 +336,13 @@ fn random_snapped_polylines_bind_unless_they_cross_themselves() {
     );
 }
 
-/// A closed surface of revolution about z, `around` × `rings` planar trapezoids, radius
+/// A surface of revolution about z, `around` × `rings` planar trapezoids, radius
 /// 1 + 0.4 sin(1.5 z) for z ∈ [0, 2]: every face tilted differently.
 fn lathe(around: usize, rings: usize) -> PolyMesh {
-    let radius = |z: f64| 1.0 + 0.4 * (1.5 * z).sin();
-    let mut points = Vec::new();
-    for j in 0..=rings {
-        let z = 2.0 * j as f64 / rings as f64;
-        for i in 0..around {
-            let a = std::f64::consts::TAU * i as f64 / around as f64;
-            points.push(DVec3::new(radius(z) * a.cos(), radius(z) * a.sin(), z).as_vec3());
-        }
-    }
-    let id = |i: usize, j: usize| (j * around + i % around) as i32;
-    let (mut counts, mut indices) = (Vec::new(), Vec::new());
-    for j in 0..rings {
-        for i in 0..around {
-            counts.push(4);
-            indices.extend([id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
-        }
-    }
-    PolyMesh::new(points, &counts, &indices).unwrap()
+    curvenet_testkit::Tube::new_f64(around as u32, rings as u32)
+        .span(0.0, 2.0)
+        .profile(|z| 1.0 + 0.4 * (1.5 * z).sin())
+        .mesh()
 }
 
 /// On the lathe: rings drawn through an edge loop's vertices (bulging off its edges between
@@ -367,7 +353,7 @@ fn curves_on_a_curved_surface_of_revolution_bind_and_keep_identity() {
     let (around, rings) = (16, 10);
     let mesh = lathe(around, rings);
     let radius = |z: f64| 1.0 + 0.4 * (1.5 * z).sin();
-    let mut rng = crate::laplacian::tests::Lcg(0xabcd_ef01);
+    let mut rng = curvenet_testkit::Rng::lcg(0xabcd_ef01);
     for trial in 0..16 {
         let ring = 2 + (rng.next_f64() * 6.0) as usize;
         let z0 = 2.0 * ring as f64 / rings as f64;

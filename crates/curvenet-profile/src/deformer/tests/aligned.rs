@@ -184,7 +184,7 @@ fn preceding_identity_on_a_moved_tube() {
 fn rings_on_random_edge_loops_of_a_tube() {
     let mesh = cylinder(24, 12, 1.0, 2.0);
     let dd = diagonal(&mesh);
-    let mut rng = crate::laplacian::tests::Lcg(0x0123_4567);
+    let mut rng = curvenet_testkit::Rng::lcg(0x0123_4567);
     let step = std::f32::consts::TAU / 24.0;
     for trial in 0..12 {
         let ring = 2 + (rng.next_f64() * 8.0) as usize;

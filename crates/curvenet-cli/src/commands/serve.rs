@@ -1,0 +1,55 @@
+//! `curvenet edit`: serve the browser editor over one editing session (crate curvenet-editor).
+
+use anyhow::Result;
+use clap::Args;
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+pub const HELP: &str = "\
+The page, its scripts and three.js are built into the binary: nothing is fetched. The server \
+listens on 127.0.0.1 only and every request must carry the token in the printed URL. Edits stay \
+in memory until Save; if the layer changed on disk since it was opened, Save refuses.
+
+Examples:
+  curvenet edit examples/arm/shot.usda --layer examples/arm/rig.usda
+  curvenet edit shot.usda --layer rig_arms.usda --port 8765 --no-open";
+
+#[derive(Args)]
+pub struct EditArgs {
+    /// The composed stage to edit.
+    pub stage: PathBuf,
+    /// The layer edits are saved to (default: the stage's root layer); a new layer is created
+    /// and sublayered into the root layer on Save.
+    #[arg(long)]
+    pub layer: Option<PathBuf>,
+    /// The port to listen on (default: any free port).
+    #[arg(long, default_value_t = 0)]
+    pub port: u16,
+    /// Print the URL but do not open a browser.
+    #[arg(long)]
+    pub no_open: bool,
+}
+
+pub fn run(args: EditArgs) -> Result<ExitCode> {
+    let server = curvenet_editor::Server::start(&curvenet_editor::Config {
+        stage: args.stage.clone(),
+        layer: args.layer.clone(),
+        port: args.port,
+    })?;
+    let url = server.url();
+    // The URL is the first line on stdout, for scripts and tests to read.
+    println!("{url}");
+    std::io::stdout().flush()?;
+    eprintln!(
+        "curvenet edit: editing {} at {url} (Ctrl+C stops; unsaved edits are lost)",
+        args.stage.display()
+    );
+    if !args.no_open {
+        if let Err(e) = webbrowser::open(&url) {
+            eprintln!("curvenet: warning: cannot open a browser ({e}); open the URL above");
+        }
+    }
+    server.run()?;
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,51 @@
+//! `curvenet edit`: a local web editor over one editing session.
+//!
+//! [`Server::start`] opens the session (through `curvenet-session`, the library the CLI's
+//! authoring verbs call) and binds the loopback interface; [`Server::run`] serves the embedded
+//! page and its JSON API on the calling thread. The server is single-threaded and owns the
+//! session: openusd's stage is not `Send`, and one request at a time keeps edits ordered.
+//!
+//! API v1 (every call needs the `X-Curvenet-Token` header; errors are `{"error": "..."}`):
+//!
+//! | call | what |
+//! |---|---|
+//! | `GET /api/scene` | meshes (topology, rest points), curvenets (with this session's edits; `error`: the bind error blaming one), skeletons, frame range |
+//! | `GET /api/frame?t=T` | points evaluated at `T` on the pending state (nothing saved), binary (layout in [`view`]), cached until the next edit |
+//! | `POST /api/op` | one operation ([`ops::Op`]), as the CLI verb of the same name; 422 with its one-line message when refused; the deformers then re-bind (a bind error is in the answer's `status`, and the edit stays) |
+//! | `POST /api/undo`, `POST /api/redo` | step through the history; undo returns to the byte-identical layer text |
+//! | `GET /api/diff` | the pending edit as `curvenet diff` changes, and the layer's text diff |
+//! | `GET /api/check` | `curvenet check` findings for the stage as saving would leave it |
+//! | `GET /api/layer` | the edit layer's text as it would be saved |
+//! | `POST /api/save` | atomic save; 409 if a file it writes changed on disk since it was read |
+//! | `GET /api/status` | dirty, can undo/redo, history, `evalError`/`evalErrorPrim`: the evaluator's one-line error on the pending state |
+//!
+//! Nothing is written before `POST /api/save`.
+
+mod assets;
+mod editor;
+pub mod ops;
+mod server;
+pub mod view;
+
+pub use editor::{ApiError, Editor};
+pub use server::{Server, MAX_BODY, TOKEN_HEADER};
+use std::path::PathBuf;
+
+/// What `curvenet edit` was asked to serve.
+#[derive(Clone, Debug)]
+pub struct Config {
+    pub stage: PathBuf,
+    /// The layer edits go to (default: the stage's root layer), as the CLI's `--layer`.
+    pub layer: Option<PathBuf>,
+    /// 0 picks a free port.
+    pub port: u16,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    /// The stage or layer could not be opened (the session's one-line message).
+    #[error("{0}")]
+    Open(String),
+    #[error("cannot listen on {0}")]
+    Bind(String),
+}

@@ -1,0 +1,506 @@
+//! The editor's server over HTTP, without a browser, on a copy of the arm example.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may panic: that is a failed test
+
+use curvenet_editor::{Config, Server, MAX_BODY, TOKEN_HEADER};
+use serde_json::{json, Value};
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+fn arm() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/arm")
+}
+
+/// A temporary copy of examples/arm.
+fn copy_arm() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    for entry in std::fs::read_dir(arm()).unwrap() {
+        let p = entry.unwrap().path();
+        if p.is_file() {
+            std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
+        }
+    }
+    dir
+}
+
+struct Running {
+    port: u16,
+    token: String,
+    agent: ureq::Agent,
+}
+
+/// Starts a server on its own thread (it owns the session there) on an ephemeral port.
+fn start(stage: PathBuf, layer: Option<PathBuf>) -> Running {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let server = Server::start(&Config {
+            stage,
+            layer,
+            port: 0,
+        })
+        .unwrap();
+        tx.send((server.port(), server.token().to_string()))
+            .unwrap();
+        server.run()
+    });
+    let (port, token) = rx.recv().unwrap();
+    let agent: ureq::Agent = ureq::Agent::config_builder()
+        .http_status_as_error(false)
+        .build()
+        .into();
+    Running { port, token, agent }
+}
+
+impl Running {
+    fn url(&self, path: &str) -> String {
+        format!("http://127.0.0.1:{}{path}", self.port)
+    }
+
+    fn get(&self, path: &str) -> (u16, Value) {
+        let mut r = self
+            .agent
+            .get(self.url(path))
+            .header(TOKEN_HEADER, &self.token)
+            .call()
+            .unwrap();
+        let status = r.status().as_u16();
+        (
+            status,
+            serde_json::from_str(&r.body_mut().read_to_string().unwrap()).unwrap(),
+        )
+    }
+
+    fn get_text(&self, path: &str) -> String {
+        let mut r = self
+            .agent
+            .get(self.url(path))
+            .header(TOKEN_HEADER, &self.token)
+            .call()
+            .unwrap();
+        assert_eq!(r.status().as_u16(), 200);
+        r.body_mut().read_to_string().unwrap()
+    }
+
+    fn post(&self, path: &str, body: &Value) -> (u16, Value) {
+        let mut r = self
+            .agent
+            .post(self.url(path))
+            .header(TOKEN_HEADER, &self.token)
+            .header("Content-Type", "application/json")
+            .send(body.to_string().as_bytes())
+            .unwrap();
+        let status = r.status().as_u16();
+        (
+            status,
+            serde_json::from_str(&r.body_mut().read_to_string().unwrap()).unwrap(),
+        )
+    }
+
+    fn layer(&self) -> String {
+        self.get_text("/api/layer")
+    }
+
+    /// A raw request, for headers a client library would not send.
+    fn raw(&self, request: &str) -> (u16, String) {
+        let mut s = std::net::TcpStream::connect(("127.0.0.1", self.port)).unwrap();
+        s.write_all(request.as_bytes()).unwrap();
+        let mut out = String::new();
+        let _ = s.read_to_string(&mut out);
+        let status = out
+            .split(' ')
+            .nth(1)
+            .and_then(|c| c.parse().ok())
+            .unwrap_or(0);
+        (status, out)
+    }
+}
+
+const DRAW: &str = r#"{"op": "draw", "curvenet": "/Arm/ElbowNet", "strokes": [[[0.6, 0.25, 0.0], [1.5, 0.25, 0.0]]]}"#;
+
+#[test]
+fn refuses_requests_without_the_token_a_loopback_host_or_a_small_body() {
+    let dir = copy_arm();
+    let rig = dir.path().join("rig.usda");
+    let before = std::fs::read(&rig).unwrap();
+    let s = start(dir.path().join("shot.usda"), Some(rig.clone()));
+    let layer = s.layer();
+    let host = format!("127.0.0.1:{}", s.port);
+    let post = |token: Option<&str>, host: &str, body: &str| {
+        let t = token.map_or(String::new(), |t| format!("{TOKEN_HEADER}: {t}\r\n"));
+        s.raw(&format!(
+            "POST /api/op HTTP/1.1\r\nHost: {host}\r\n{t}Content-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{body}",
+            body.len()
+        ))
+    };
+    let (status, text) = post(None, &host, DRAW);
+    assert_eq!(status, 401, "{text}");
+    assert!(text.contains(r#"{"error":"#), "{text}");
+    assert_eq!(post(Some("0123"), &host, DRAW).0, 401);
+    let wrong = "f".repeat(s.token.len());
+    assert_eq!(post(Some(&wrong), &host, DRAW).0, 401);
+    // DNS rebinding: a foreign name resolving to 127.0.0.1, with the right token even.
+    let (status, text) = post(Some(&s.token), &format!("evil.example:{}", s.port), DRAW);
+    assert_eq!(status, 403, "{text}");
+    assert_eq!(post(Some(&s.token), "127.0.0.1:1", DRAW).0, 403);
+    // Oversized, declared and not.
+    let big = format!(
+        r#"{{"op": "draw", "pad": "{}"}}"#,
+        "x".repeat(MAX_BODY + 10)
+    );
+    assert_eq!(post(Some(&s.token), &host, &big).0, 413);
+    // The page needs its token too, and no answer allows other origins.
+    let (status, text) = s.raw(&format!(
+        "GET / HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n"
+    ));
+    assert_eq!(status, 401);
+    assert!(
+        !text.to_ascii_lowercase().contains("access-control-allow"),
+        "{text}"
+    );
+    let (status, _) = s.raw(&format!(
+        "GET /s/nope/app.js HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n"
+    ));
+    assert_eq!(status, 401);
+    // Nothing changed.
+    assert_eq!(s.layer(), layer);
+    assert_eq!(s.get("/api/status").1["canUndo"], json!(false));
+    assert_eq!(std::fs::read(&rig).unwrap(), before);
+}
+
+#[test]
+fn serves_the_page_and_its_assets_with_the_token() {
+    let dir = copy_arm();
+    let s = start(dir.path().join("shot.usda"), None);
+    let host = format!("localhost:{}", s.port);
+    let (status, page) = s.raw(&format!(
+        "GET /?token={} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n",
+        s.token
+    ));
+    assert_eq!(status, 200);
+    assert!(page.contains(&format!("/s/{}/app.js", s.token)));
+    for asset in [
+        "app.js",
+        "vendor/three/three.module.js",
+        "vendor/three/addons/controls/OrbitControls.js",
+    ] {
+        let (status, text) = s.raw(&format!(
+            "GET /s/{}/{asset} HTTP/1.1\r\nHost: {host}\r\nConnection: close\r\n\r\n",
+            s.token
+        ));
+        assert_eq!(status, 200, "{asset}");
+        assert!(text.contains("text/javascript"), "{asset}");
+    }
+}
+
+#[test]
+fn an_edit_stays_in_memory_until_save_and_undo_restores_the_text() {
+    let dir = copy_arm();
+    let rig = dir.path().join("rig.usda");
+    let on_disk = std::fs::read(&rig).unwrap();
+    let s = start(dir.path().join("shot.usda"), Some(rig.clone()));
+    let opened = s.layer();
+    let (status, r) = s.post("/api/op", &serde_json::from_str(DRAW).unwrap());
+    assert_eq!(status, 200, "{r}");
+    assert_eq!(r["status"]["dirty"], json!(true));
+    let drawn = s.layer();
+    assert_ne!(drawn, opened);
+    assert_eq!(
+        std::fs::read(&rig).unwrap(),
+        on_disk,
+        "nothing is written before save"
+    );
+    // The scene shows the new spline; the diff names it.
+    let (_, scene) = s.get("/api/scene");
+    let net = scene["curvenets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|n| n["path"] == "/Arm/ElbowNet")
+        .unwrap()
+        .clone();
+    assert_eq!(net["edited"], json!(true));
+    let (_, diff) = s.get("/api/diff");
+    assert!(
+        diff["changes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|c| c["kind"] == "spline-added"),
+        "{diff}"
+    );
+    // Undo, redo, undo: byte-identical texts each way.
+    assert_eq!(s.post("/api/undo", &json!({})).0, 200);
+    assert_eq!(s.layer(), opened);
+    assert_eq!(s.post("/api/undo", &json!({})).0, 409);
+    assert_eq!(s.post("/api/redo", &json!({})).0, 200);
+    assert_eq!(s.layer(), drawn);
+    assert_eq!(s.post("/api/undo", &json!({})).0, 200);
+    assert_eq!(s.layer(), opened);
+    // A new edit after undo drops the redo branch.
+    let (status, _) = s.post(
+        "/api/op",
+        &json!({"op": "slide", "curvenet": "/Arm/ElbowNet", "knot": 0, "by": [0.0, 0.0, 0.02]}),
+    );
+    assert_eq!(status, 200);
+    assert_eq!(s.get("/api/status").1["canRedo"], json!(false));
+}
+
+#[test]
+fn a_refused_operation_returns_its_message_and_changes_nothing() {
+    let dir = copy_arm();
+    let s = start(
+        dir.path().join("shot.usda"),
+        Some(dir.path().join("rig.usda")),
+    );
+    assert_eq!(
+        s.post("/api/op", &serde_json::from_str(DRAW).unwrap()).0,
+        200
+    );
+    let layer = s.layer();
+    let status = s.get("/api/status").1;
+    let refused = [
+        // Merging a spline's two ends.
+        json!({"op": "merge", "curvenet": "/Arm/ElbowNet", "knots": [0, 1]}),
+        // A joint the skeleton lacks.
+        json!({"op": "bind", "curvenet": "/Arm/ElbowNet", "knots": [0], "joints": [{"joint": "no/such/joint"}]}),
+        // A stroke end far off the surface.
+        json!({"op": "draw", "curvenet": "/Arm/ElbowNet", "strokes": [[[0.6, 0.25, 0.0], [0.6, 9.0, 0.0]]]}),
+        json!({"op": "merge", "curvenet": "/Arm/ElbowNet", "knots": [0, 100000]}),
+        json!({"op": "slide", "curvenet": "/Arm/NoSuchNet", "knot": 0, "by": [0, 0, 0]}),
+    ];
+    for op in refused {
+        let (code, r) = s.post("/api/op", &op);
+        assert_eq!(code, 422, "{op}: {r}");
+        let msg = r["error"].as_str().unwrap();
+        assert!(!msg.contains('\n') && !msg.is_empty(), "one line: {msg}");
+        assert_eq!(s.layer(), layer, "{op} changed the layer");
+        assert_eq!(s.get("/api/status").1, status, "{op} changed the history");
+    }
+    // Malformed requests are 400s.
+    for bad in [
+        json!({"op": "fly"}),
+        json!({"op": "draw", "curvenet": "/Arm/ElbowNet"}),
+        json!([1, 2]),
+    ] {
+        assert_eq!(s.post("/api/op", &bad).0, 400, "{bad}");
+    }
+    assert_eq!(s.layer(), layer);
+}
+
+#[test]
+fn save_writes_atomically_and_refuses_after_the_layer_changed_on_disk() {
+    let dir = copy_arm();
+    let rig = dir.path().join("rig.usda");
+    let s = start(dir.path().join("shot.usda"), Some(rig.clone()));
+    assert_eq!(
+        s.post("/api/op", &serde_json::from_str(DRAW).unwrap()).0,
+        200
+    );
+    let edited = s.layer();
+    let (status, r) = s.post("/api/save", &json!({}));
+    assert_eq!(status, 200, "{r}");
+    assert_eq!(std::fs::read_to_string(&rig).unwrap(), edited);
+    assert_eq!(r["status"]["dirty"], json!(false));
+    // Someone else writes the layer; the next save must not overwrite their work.
+    assert_eq!(
+        s.post(
+            "/api/op",
+            &json!({"op": "slide", "curvenet": "/Arm/ElbowNet", "knot": 0, "by": [0.0, 0.0, 0.02]})
+        )
+        .0,
+        200
+    );
+    let theirs = format!("{edited}\n# edited elsewhere\n");
+    std::fs::write(&rig, &theirs).unwrap();
+    let (status, r) = s.post("/api/save", &json!({}));
+    assert_eq!(status, 409, "{r}");
+    assert!(
+        r["error"].as_str().unwrap().contains("changed on disk"),
+        "{r}"
+    );
+    assert_eq!(std::fs::read_to_string(&rig).unwrap(), theirs);
+}
+
+#[test]
+fn frames_are_binary_points_with_a_json_header() {
+    let dir = copy_arm();
+    let s = start(dir.path().join("shot.usda"), None);
+    let mut r = s
+        .agent
+        .get(s.url("/api/frame?t=24"))
+        .header(TOKEN_HEADER, &s.token)
+        .call()
+        .unwrap();
+    assert_eq!(r.status().as_u16(), 200);
+    let bytes = r.body_mut().read_to_vec().unwrap();
+    let n = u32::from_le_bytes(bytes[..4].try_into().unwrap()) as usize;
+    let header: Value = serde_json::from_slice(&bytes[4..4 + n]).unwrap();
+    assert!(header["error"].is_null(), "{header}");
+    let data: Vec<f32> = bytes[(4 + n).div_ceil(4) * 4..]
+        .chunks_exact(4)
+        .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    let mesh = &header["segments"][0];
+    assert_eq!(mesh["kind"], "mesh");
+    assert_eq!(mesh["path"], "/Arm/Mesh");
+    let count = mesh["count"].as_u64().unwrap() as usize;
+    assert!(data.len() >= 3 * count && count > 0);
+    // The elbow bends by frame 24: the frame is not the rest pose.
+    let (_, scene) = s.get("/api/scene");
+    let rest: Vec<f64> = scene["meshes"][0]["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let moved = rest
+        .iter()
+        .zip(&data)
+        .filter(|(a, b)| (**a - f64::from(**b)).abs() > 1e-3)
+        .count();
+    assert!(moved > 0);
+    assert_eq!(s.get("/api/frame").0, 400);
+}
+
+impl Running {
+    /// `/api/frame?t=T`: the header and the floats.
+    fn frame(&self, t: f64) -> (Value, Vec<f32>) {
+        let mut r = self
+            .agent
+            .get(self.url(&format!("/api/frame?t={t}")))
+            .header(TOKEN_HEADER, &self.token)
+            .call()
+            .unwrap();
+        assert_eq!(r.status().as_u16(), 200);
+        let bytes = r.body_mut().read_to_vec().unwrap();
+        let n = u32::from_le_bytes(bytes[..4].try_into().unwrap()) as usize;
+        let header: Value = serde_json::from_slice(&bytes[4..4 + n]).unwrap();
+        let data = bytes[(4 + n).div_ceil(4) * 4..]
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect();
+        (header, data)
+    }
+
+    /// The mesh's points in a frame.
+    fn mesh_points(&self, t: f64) -> Vec<f32> {
+        let (header, data) = self.frame(t);
+        assert!(header["error"].is_null(), "{header}");
+        let m = &header["segments"][0];
+        assert_eq!(m["path"], "/Arm/Mesh");
+        let (off, n) = (
+            m["offset"].as_u64().unwrap() as usize,
+            m["count"].as_u64().unwrap() as usize,
+        );
+        data[off..off + 3 * n].to_vec()
+    }
+}
+
+/// The most any coordinate moved between two frames of the same mesh.
+fn max_moved(a: &[f32], b: &[f32]) -> f32 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn after_an_edit_frames_show_the_new_deformation_with_nothing_written() {
+    let dir = copy_arm();
+    let rig = dir.path().join("rig.usda");
+    let on_disk = std::fs::read_to_string(&rig).unwrap();
+    let s = start(dir.path().join("shot.usda"), Some(rig.clone()));
+    // Frame 24: the elbow is bent and the profile deformer shapes it.
+    let before = s.mesh_points(24.0);
+    let (status, r) = s.post(
+        "/api/op",
+        &json!({"op": "slide", "curvenet": "/Arm/ElbowNet", "knot": 0, "by": [0.15, 0.0, 0.0]}),
+    );
+    assert_eq!(status, 200, "{r}");
+    assert!(r["status"]["evalError"].is_null(), "{r}");
+    let after = s.mesh_points(24.0);
+    let moved = max_moved(&before, &after);
+    assert!(
+        moved > 1e-3,
+        "the slide did not change frame 24 (moved {moved})"
+    );
+    assert_eq!(
+        std::fs::read_to_string(&rig).unwrap(),
+        on_disk,
+        "written before save"
+    );
+    // The edited curvenet is posed by the evaluator too.
+    let (header, _) = s.frame(24.0);
+    let segments = header["segments"].as_array().unwrap();
+    assert!(
+        segments.iter().any(|g| g["path"] == "/Arm/ElbowNet"),
+        "{header}"
+    );
+    // Undo shows the frame as it was; redo the edit again.
+    assert_eq!(s.post("/api/undo", &json!({})).0, 200);
+    assert_eq!(max_moved(&before, &s.mesh_points(24.0)), 0.0);
+    assert_eq!(s.post("/api/redo", &json!({})).0, 200);
+    assert_eq!(max_moved(&after, &s.mesh_points(24.0)), 0.0);
+    // What was previewed is what the saved stage evaluates to.
+    assert_eq!(s.post("/api/save", &json!({})).0, 200);
+    assert_eq!(max_moved(&after, &s.mesh_points(24.0)), 0.0);
+    let mut saved = curvenet_eval::Evaluator::open(&dir.path().join("shot.usda")).unwrap();
+    let frame = saved.evaluate(24.0).unwrap();
+    let mesh: Vec<f32> = frame.prims[0].1.iter().flat_map(|p| p.to_array()).collect();
+    assert!(max_moved(&after, &mesh) < 1e-5);
+}
+
+#[test]
+fn a_bind_error_is_reported_next_to_the_curvenet_and_the_edit_stays() {
+    let dir = copy_arm();
+    let stage = dir.path().join("shot.usda");
+    let rig = dir.path().join("rig.usda");
+    let s = start(stage.clone(), Some(rig.clone()));
+    let opened = s.layer();
+    // Separating the shared knot leaves curves touching away from a knot: the profile deformer
+    // cannot cut the mesh along them.
+    let (status, r) = s.post(
+        "/api/op",
+        &json!({"op": "separate", "curvenet": "/Arm/ElbowNet", "knot": 0}),
+    );
+    assert_eq!(status, 200, "{r}");
+    let message = r["status"]["evalError"].as_str().unwrap().to_string();
+    assert!(
+        message.contains("the profile deformer cannot bind"),
+        "{message}"
+    );
+    assert_eq!(r["status"]["evalErrorPrim"], "/Arm/ElbowNet");
+    assert_ne!(s.layer(), opened, "the edit stays");
+    let (_, status) = s.get("/api/status");
+    assert_eq!(status["evalError"], message.as_str());
+    let (_, scene) = s.get("/api/scene");
+    let net = scene["curvenets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|n| n["path"] == "/Arm/ElbowNet")
+        .unwrap();
+    assert_eq!(net["error"], message.as_str());
+    // Frames still come, at rest, carrying the message.
+    let (header, _) = s.frame(24.0);
+    assert_eq!(header["error"], message.as_str());
+    // The check panel sees the pending state too.
+    let (_, check) = s.get("/api/check");
+    let codes: Vec<&str> = check["report"]["findings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|f| f["code"].as_str())
+        .collect();
+    assert!(codes.contains(&"profile-cannot-bind"), "{check}");
+    // The message is the one the CLI gives for the saved stage.
+    assert_eq!(s.post("/api/save", &json!({})).0, 200);
+    let cli = curvenet_eval::Evaluator::open(&stage)
+        .err()
+        .unwrap()
+        .to_string();
+    assert_eq!(cli, message);
+    // After saving, undo history restarts; the saved stage still shows the error.
+    let (_, status) = s.get("/api/status");
+    assert_eq!(status["evalError"], message.as_str());
+}

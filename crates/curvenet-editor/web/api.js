@@ -1,0 +1,42 @@
+// The server's API. Every call carries the session token in a header; answers are JSON
+// (`{"error": ...}` on failure) except frames, which are binary (layout: curvenet-editor view.rs).
+const token = document.querySelector('meta[name="curvenet-token"]').content;
+
+export class ApiError extends Error {}
+
+async function call(method, path, body) {
+  const r = await fetch(path, {
+    method,
+    headers: { 'X-Curvenet-Token': token, ...(body ? { 'Content-Type': 'application/json' } : {}) },
+    body: body ? JSON.stringify(body) : undefined,
+  });
+  const data = await r.json();
+  if (!r.ok) throw new ApiError(data.error ?? `${method} ${path}: ${r.status}`);
+  return data;
+}
+
+export const api = {
+  scene: () => call('GET', '/api/scene'),
+  status: () => call('GET', '/api/status'),
+  op: (op) => call('POST', '/api/op', op),
+  undo: () => call('POST', '/api/undo'),
+  redo: () => call('POST', '/api/redo'),
+  save: () => call('POST', '/api/save'),
+  diff: () => call('GET', '/api/diff'),
+  check: () => call('GET', '/api/check'),
+};
+
+// A frame: a u32 header length, the JSON header, padding to 4 bytes, then f32 points.
+export async function fetchFrame(t) {
+  const r = await fetch(`/api/frame?t=${t}`, { headers: { 'X-Curvenet-Token': token } });
+  if (!r.ok) throw new ApiError((await r.json()).error);
+  const buf = await r.arrayBuffer();
+  const n = new DataView(buf).getUint32(0, true);
+  const header = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, n)));
+  const data = new Float32Array(buf, (4 + n + 3) & ~3);
+  const segments = new Map();
+  for (const s of header.segments) {
+    segments.set(`${s.kind}:${s.path}`, { ...s, points: data.subarray(s.offset, s.offset + 3 * s.count) });
+  }
+  return { time: header.time, segments, skeletons: header.skeletons, error: header.error };
+}

@@ -1,0 +1,303 @@
+// The editor page: tools send operations; the server's answer is the only truth shown.
+import * as THREE from 'three';
+import { api, fetchFrame } from './api.js';
+import { Viewport } from './viewport.js';
+
+const $ = (id) => document.getElementById(id);
+const view = new Viewport($('viewport'));
+const state = {
+  scene: null, status: null, time: 0, shownTime: null, frames: new Map(),
+  selected: new Set(), spline: null, drag: null, active: null, drawFrom: null, playing: false, lastError: null, ready: false,
+};
+
+function message(text, ok = false) {
+  $('message').textContent = text ?? '';
+  $('message').className = ok ? 'ok' : '';
+  if (!ok) state.lastError = text;
+}
+
+function setStatus(s) {
+  state.status = s;
+  $('layer').textContent = s.layer;
+  $('unsaved').hidden = !s.dirty;
+  document.title = `${s.dirty ? '● ' : ''}curvenet edit — ${s.layer}`;
+  $('undo').disabled = !s.canUndo;
+  $('redo').disabled = !s.canRedo;
+  if (s.evalError) message(s.evalError);
+}
+
+function nets() { return state.scene?.curvenets ?? []; }
+
+// Drawing happens on the pose curvenets are drawn in (the stage at rest); other tools show the
+// evaluated frame.
+function drawPose() { return tool() === 'draw' || state.drag !== null; }
+
+function showMeshes() {
+  const frame = state.frames.get(state.shownTime);
+  if (drawPose()) view.setFrame(null, state.scene.meshes);
+  else if (frame) view.setFrame(frame);
+}
+
+function redrawNets() {
+  view.setCurvenets(nets(), drawPose() ? null : state.frames.get(state.shownTime), state.selected, state.active);
+  view.render();
+  const sel = [...state.selected];
+  $('selection').textContent = sel.length ? `selected: ${sel.join(', ')}`
+    : state.spline ? `spline ${state.spline.index} of ${state.spline.net}` : 'no knots selected';
+}
+
+async function loadScene(first = false) {
+  const scene = await api.scene();
+  state.scene = scene;
+  setStatus(scene.status);
+  if (first) {
+    view.setMeshes(scene.meshes);
+    const t = $('time');
+    t.min = scene.time.start; t.max = scene.time.end; t.value = scene.time.start;
+    state.time = scene.time.start;
+    $('new-mesh').innerHTML = scene.meshes.map((m) => `<option>${m.path}</option>`).join('');
+    $('joints').innerHTML = scene.skeletons.flatMap((s) => s.joints).map((j) => `<option value="${j}">`).join('');
+  }
+  if (!nets().some((n) => n.path === state.active)) state.active = nets()[0]?.path ?? null;
+  $('net').innerHTML = nets().map((n) => `<option ${n.path === state.active ? 'selected' : ''}>${n.path}</option>`).join('');
+  // Drop selections of knots that no longer exist.
+  const live = new Set(nets().flatMap((n) => n.knots.map((k) => `${n.path}#${k}`)));
+  for (const s of [...state.selected]) if (!live.has(s)) state.selected.delete(s);
+  state.spline = null;
+  redrawNets();
+  if (first) view.frame();
+}
+
+async function showTime(t) {
+  state.time = t;
+  $('time-label').textContent = `frame ${t}`;
+  let frame = state.frames.get(t);
+  if (!frame) {
+    frame = await fetchFrame(t);
+    state.frames.set(t, frame);
+  }
+  if (state.time !== t) return; // a later scrub won
+  state.shownTime = t;
+  showMeshes();
+  view.setJoints(frame.skeletons, $('show-joints').checked);
+  if (frame.error) message(frame.error);
+  redrawNets();
+}
+
+// Every edit goes through here: send, then show what the server says now.
+async function run(promise, after) {
+  state.busy = true;
+  try {
+    const r = await promise;
+    if (r.status) setStatus(r.status);
+    message('', true);
+    if (r.status?.evalError) message(r.status.evalError);
+    await loadScene();
+    // The server re-bound the deformers on the pending edit: every cached frame is stale.
+    state.frames.clear();
+    await showTime(state.time);
+    if (after) after(r);
+    refreshDiff();
+    refreshCheck(); // of the pending state
+    return r;
+  } catch (e) {
+    message(e.message);
+    return null;
+  } finally {
+    state.busy = false;
+  }
+}
+
+async function refreshDiff() {
+  try {
+    const d = await api.diff();
+    $('changes').textContent = d.changes.length
+      ? d.changes.map((c) => `${c.curvenet}: ${c.detail} [${c.kind}]`).join('\n')
+      : 'no curvenet changes';
+  } catch (e) { $('changes').textContent = e.message; }
+}
+
+async function refreshCheck() {
+  try {
+    const c = await api.check();
+    const ul = $('check');
+    ul.innerHTML = '';
+    for (const f of c.report.findings) {
+      const li = document.createElement('li');
+      li.textContent = `${f.prim ?? ''}${f.property ? '.' + f.property : ''}: ${f.message} [${f.code}]`;
+      li.onclick = () => { if (nets().some((n) => n.path === f.prim)) { state.active = f.prim; loadScene(); } };
+      ul.appendChild(li);
+    }
+    if (!c.report.findings.length) ul.innerHTML = '<li>no problems found</li>';
+  } catch (e) { $('check').textContent = e.message; }
+}
+
+function selectedKnots() {
+  return [...state.selected].filter((s) => s.startsWith(state.active + '#')).map((s) => Number(s.split('#')[1]));
+}
+
+function tool() { return document.querySelector('input[name="tool"]:checked').value; }
+
+// Clicks (not drags: those navigate) on the canvas.
+let down = null;
+const canvas = view.renderer.domElement;
+canvas.addEventListener('pointerdown', (e) => { down = e.button === 0 && !e.altKey ? [e.clientX, e.clientY] : null; });
+// Pressing on a knot with the select tool drags it (a slide) instead of orbiting: decided in the
+// capture phase, before OrbitControls sees the press. The drag runs in the drawn pose, where the
+// session's surface is.
+canvas.addEventListener('pointerdown', (e) => {
+  if (tool() !== 'select' || e.button !== 0 || e.altKey || e.shiftKey) return;
+  const k = view.pickKnot(e.clientX, e.clientY);
+  if (!k) return;
+  view.controls.enabled = false;
+  state.drag = { net: k.net, index: k.index };
+  showMeshes();
+  redrawNets();
+}, { capture: true });
+canvas.addEventListener('pointerup', async (e) => {
+  const drag = state.drag;
+  if (drag) {
+    view.controls.enabled = true;
+    const moved = down && Math.hypot(e.clientX - down[0], e.clientY - down[1]) > 4;
+    const from = view.knots.find((k) => k.net === drag.net && k.index === drag.index);
+    const hit = moved && view.pickSurface(e.clientX, e.clientY);
+    if (moved) down = null;
+    if (hit && from) {
+      state.active = drag.net;
+      await run(api.op({ op: 'slide', curvenet: drag.net, knot: drag.index, by: hit.point.clone().sub(from.world).toArray() }));
+    } else if (moved) {
+      message('slide: release the knot on the mesh');
+    }
+    state.drag = null;
+    showMeshes();
+    redrawNets();
+    if (moved) return;
+  }
+  if (!down || Math.hypot(e.clientX - down[0], e.clientY - down[1]) > 4) return;
+  down = null;
+  if (tool() === 'draw') return drawClick(e);
+  const k = view.pickKnot(e.clientX, e.clientY);
+  if (!e.shiftKey) state.selected.clear();
+  // Not on a knot: a curve picks its spline (for split and delete).
+  state.spline = k ? null : view.pickSpline(e.clientX, e.clientY);
+  if (state.spline && state.spline.net !== state.active) { state.active = state.spline.net; $('net').value = state.active; }
+  if (k) {
+    const key = `${k.net}#${k.index}`;
+    if (e.shiftKey && state.selected.has(key)) state.selected.delete(key); else state.selected.add(key);
+    if (k.net !== state.active) { state.active = k.net; $('net').value = k.net; }
+  }
+  redrawNets();
+});
+
+async function drawClick(e) {
+  if (!state.active) return message('create or pick a curvenet to draw on');
+  const hit = view.pickSurface(e.clientX, e.clientY);
+  if (!hit) return message('click on the mesh to draw');
+  const p = hit.point.toArray();
+  // From the previous click, else from a selected knot; the server snaps and merges.
+  let from = state.drawFrom;
+  if (!from) {
+    const k = view.knots.find((q) => state.selected.has(`${q.net}#${q.index}`) && q.net === state.active);
+    if (k) from = k.world.toArray();
+  }
+  state.drawFrom = p;
+  if (!from) return message('first point set: click again to draw a spline', true);
+  await run(api.op({ op: 'draw', curvenet: state.active, strokes: [[from, p]] }));
+}
+
+function op(body) { return run(api.op({ curvenet: state.active, ...body })); }
+
+$('merge').onclick = () => op({ op: 'merge', knots: selectedKnots() });
+$('separate').onclick = () => { const k = selectedKnots(); if (k.length === 1) op({ op: 'separate', knot: k[0] }); else message('separate: select one knot'); };
+$('split').onclick = () => {
+  const s = state.spline;
+  if (!s) return message('split: click on a curve first');
+  op({ op: 'split', spline: s.index, near: s.point.toArray() });
+};
+$('delete-spline').onclick = () => {
+  if (!state.spline) return message('delete spline: click on a curve first');
+  op({ op: 'delete-spline', splines: [state.spline.index] });
+};
+$('unbind').onclick = () => op({ op: 'unbind', knots: selectedKnots() });
+$('bind').onclick = () => op({ op: 'bind', knots: selectedKnots(), joints: [{ joint: $('joint').value, weight: Number($('weight').value) }] });
+$('create').onclick = () => {
+  const body = { op: 'create', curvenet: $('new-path').value, mesh: $('new-mesh').value, basis: $('new-basis').value };
+  if ($('new-deformer').value) body.deformer = $('new-deformer').value;
+  run(api.op(body), () => { state.active = body.curvenet; loadScene(); });
+};
+$('net').onchange = () => { state.active = $('net').value; state.drawFrom = null; redrawNets(); };
+$('undo').onclick = () => run(api.undo());
+$('redo').onclick = () => run(api.redo());
+$('save').onclick = () => run(api.save(), () => { refreshCheck(); message('saved', true); });
+$('refresh-diff').onclick = refreshDiff;
+$('refresh-check').onclick = refreshCheck;
+$('show-joints').onchange = () => { view.joints.visible = $('show-joints').checked; view.render(); };
+$('show-handles').onchange = () => { view.showHandles = $('show-handles').checked; redrawNets(); };
+document.querySelectorAll('input[name="tool"]').forEach((r) => {
+  r.onchange = () => { state.drawFrom = null; showMeshes(); redrawNets(); };
+});
+$('time').oninput = () => showTime(Number($('time').value));
+
+// Playback at the stage's rate: timeCodesPerSecond time codes per second, one frame at a time.
+$('play').onclick = () => {
+  state.playing = !state.playing;
+  $('play').textContent = state.playing ? '❚❚' : '▶';
+  let last = performance.now();
+  const step = async (now) => {
+    if (!state.playing) return;
+    const rate = state.scene.time.timeCodesPerSecond || 24;
+    if (now - last >= 1000 / rate) {
+      last = now;
+      const { start, end } = state.scene.time;
+      const t = state.time + 1 > end ? start : state.time + 1;
+      $('time').value = t;
+      await showTime(t);
+    }
+    requestAnimationFrame(step);
+  };
+  requestAnimationFrame(step);
+};
+
+window.addEventListener('keydown', (e) => {
+  if (e.target.tagName === 'INPUT' && e.target.type !== 'radio' && e.target.type !== 'checkbox') return;
+  const mod = e.ctrlKey || e.metaKey;
+  if (mod && e.key.toLowerCase() === 'z') { e.preventDefault(); (e.shiftKey ? $('redo') : $('undo')).click(); }
+  else if (mod && e.key.toLowerCase() === 's') { e.preventDefault(); $('save').click(); }
+  else if (e.key === 'f' || e.key === 'F') {
+    const sel = view.knots.filter((k) => state.selected.has(`${k.net}#${k.index}`)).map((k) => k.world);
+    view.frame(sel);
+  } else if (e.key === 'Escape') { state.drawFrom = null; state.selected.clear(); redrawNets(); }
+});
+
+window.addEventListener('beforeunload', (e) => {
+  if (state.status?.dirty) { e.preventDefault(); e.returnValue = ''; }
+});
+
+// For browser tests: project world points to client pixels, and read what is shown.
+window.curvenetTest = {
+  project: (x, y, z) => view.project(new THREE.Vector3(x, y, z)),
+  state: () => ({
+    ready: state.ready, busy: !!state.busy, time: state.time, shownTime: state.shownTime, dirty: state.status?.dirty,
+    active: state.active, selected: [...state.selected], spline: state.spline && { net: state.spline.net, index: state.spline.index }, lastError: state.lastError,
+    curvenets: nets().map((n) => ({ path: n.path, knots: n.knots.length, splines: n.splines.length })),
+  }),
+  // The displayed mesh's points, in its local space (as `curvenet bake` writes them).
+  meshPoints: (path) => Array.from(view.meshes.get(path).geometry.attributes.position.array),
+  showTime: (t) => { $('time').value = t; return showTime(t); },
+  // World samples along each spline of a curvenet, as drawn.
+  splines: (path) => view.splines.filter((s) => s.net === path).map((s) => s.pts.map((q) => q.toArray())),
+  knots: (path) => view.knots.filter((k) => k.net === path).map((k) => ({ index: k.index, world: k.world.toArray() })),
+  coverage: () => view.coverage(),
+};
+
+(async () => {
+  try {
+    await loadScene(true);
+    await showTime(state.time);
+    refreshDiff();
+    refreshCheck();
+  } catch (e) {
+    message(e.message);
+  }
+  state.ready = true;
+})();

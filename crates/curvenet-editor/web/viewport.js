@@ -1,0 +1,241 @@
+// The 3D view: meshes at the current frame, curvenets with knots and handles, joints; camera
+// navigation with DCC habits. It only draws what the server sent; tools live in app.js.
+import * as THREE from 'three';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+
+const KNOT = new THREE.Color(0xffd040), KNOT_SEL = new THREE.Color(0xff4060), KNOT_BOUND = new THREE.Color(0x60d0ff);
+export const MESH_COLOR = 0x9aa6b8;
+
+// A spline's span as a Bézier (Catmull-Rom spans converted as curvenet-geom does).
+function bezier(basis, p) {
+  if (basis !== 'catmullRom') return p;
+  const [a, b, c, d] = p;
+  return [b, b.clone().addScaledVector(c.clone().sub(a), 1 / 6), c.clone().addScaledVector(d.clone().sub(b), -1 / 6), c];
+}
+
+function sample([a, b, c, d], n) {
+  const out = [];
+  for (let i = 0; i <= n; i++) {
+    const t = i / n, s = 1 - t;
+    out.push(new THREE.Vector3()
+      .addScaledVector(a, s * s * s).addScaledVector(b, 3 * s * s * t)
+      .addScaledVector(c, 3 * s * t * t).addScaledVector(d, t * t * t));
+  }
+  return out;
+}
+
+function triangles(counts, indices) {
+  const tris = [];
+  let at = 0;
+  for (const n of counts) {
+    for (let k = 1; k + 1 < n; k++) tris.push(indices[at], indices[at + k], indices[at + k + 1]);
+    at += n;
+  }
+  return tris;
+}
+
+export class Viewport {
+  constructor(el) {
+    this.el = el;
+    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.renderer.setPixelRatio(window.devicePixelRatio);
+    el.appendChild(this.renderer.domElement);
+    this.scene = new THREE.Scene();
+    this.scene.background = new THREE.Color(0x303236);
+    this.camera = new THREE.PerspectiveCamera(40, 1, 0.01, 1000);
+    this.scene.add(new THREE.HemisphereLight(0xffffff, 0x404050, 1.6));
+    const sun = new THREE.DirectionalLight(0xffffff, 1.4);
+    sun.position.set(2, 4, 3);
+    this.scene.add(sun);
+    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+    this.controls.mouseButtons = { LEFT: THREE.MOUSE.ROTATE, MIDDLE: THREE.MOUSE.DOLLY, RIGHT: THREE.MOUSE.PAN };
+    // Maya's bindings with Alt: LMB orbit, MMB pan, RMB zoom. Set before OrbitControls sees
+    // the press (capture phase), which reads mouseButtons on pointerdown.
+    this.renderer.domElement.addEventListener('pointerdown', (e) => {
+      this.controls.mouseButtons = e.altKey
+        ? { LEFT: THREE.MOUSE.ROTATE, MIDDLE: THREE.MOUSE.PAN, RIGHT: THREE.MOUSE.DOLLY }
+        : { LEFT: THREE.MOUSE.ROTATE, MIDDLE: THREE.MOUSE.DOLLY, RIGHT: THREE.MOUSE.PAN };
+    }, { capture: true });
+    this.controls.addEventListener('change', () => this.render());
+    this.meshes = new Map(); // path -> THREE.Mesh
+    this.nets = new THREE.Group();
+    this.joints = new THREE.Group();
+    this.scene.add(this.nets, this.joints);
+    this.knots = []; // {net, index, world: Vector3}
+    this.showHandles = true;
+    new ResizeObserver(() => this.resize()).observe(el);
+    this.resize();
+  }
+
+  resize() {
+    const w = this.el.clientWidth || 1, h = this.el.clientHeight || 1;
+    this.renderer.setSize(w, h, false);
+    this.camera.aspect = w / h;
+    this.camera.updateProjectionMatrix();
+    this.render();
+  }
+
+  render() { this.renderer.render(this.scene, this.camera); }
+
+  setMeshes(meshes) {
+    for (const m of this.meshes.values()) this.scene.remove(m);
+    this.meshes.clear();
+    for (const m of meshes) {
+      const g = new THREE.BufferGeometry();
+      g.setAttribute('position', new THREE.BufferAttribute(new Float32Array(m.points), 3));
+      g.setIndex(triangles(m.faceVertexCounts, m.faceVertexIndices));
+      g.computeVertexNormals();
+      const mesh = new THREE.Mesh(g, new THREE.MeshStandardMaterial({ color: MESH_COLOR, side: THREE.DoubleSide, roughness: 0.8 }));
+      mesh.matrixAutoUpdate = false;
+      mesh.matrix.fromArray(m.xform);
+      mesh.userData.path = m.path;
+      this.scene.add(mesh);
+      this.meshes.set(m.path, mesh);
+    }
+  }
+
+  // Points (local space) and transform of each mesh at one frame; `rest` (the scene's meshes)
+  // instead shows the pose curvenets are drawn in.
+  setFrame(frame, rest = null) {
+    for (const [path, mesh] of this.meshes) {
+      const s = rest ? rest.find((m) => m.path === path) : frame.segments.get(`mesh:${path}`);
+      if (!s) continue;
+      mesh.geometry.attributes.position.array.set(s.points);
+      mesh.geometry.attributes.position.needsUpdate = true;
+      mesh.geometry.computeVertexNormals();
+      mesh.geometry.computeBoundingSphere();
+      mesh.geometry.computeBoundingBox();
+      mesh.matrix.fromArray(s.xform);
+    }
+  }
+
+  // Curvenets: posed by the frame when the server evaluated them, else as drawn. `selected` is a
+  // Set of "path#knot".
+  setCurvenets(nets, frame, selected, active) {
+    this.frameShown = frame;
+    this.nets.clear();
+    this.knots = [];
+    this.splines = []; // {net, index, pts: world samples}
+    for (const net of nets) {
+      // Edited curvenets are evaluated too: the server previews the pending edit.
+      const posed = frame?.segments.get(`curvenet:${net.path}`);
+      const xform = new THREE.Matrix4().fromArray(posed ? posed.xform : net.xform);
+      const src = posed ? posed.points : net.points;
+      const p = [];
+      for (let i = 0; i < src.length; i += 3) p.push(new THREE.Vector3(src[i], src[i + 1], src[i + 2]).applyMatrix4(xform));
+      const color = net.path === active ? 0xffa030 : 0xd08020;
+      net.splines.forEach((s, index) => {
+        const pts = sample(bezier(net.settings.basis, s.map((i) => p[i])), 24);
+        this.splines.push({ net: net.path, index, pts });
+        this.nets.add(new THREE.Line(new THREE.BufferGeometry().setFromPoints(pts), new THREE.LineBasicMaterial({ color, depthTest: false })));
+        if (this.showHandles && net.settings.basis === 'bezier') {
+          const h = [p[s[0]], p[s[1]], p[s[3]], p[s[2]]];
+          this.nets.add(new THREE.LineSegments(new THREE.BufferGeometry().setFromPoints(h), new THREE.LineBasicMaterial({ color: 0x808080, depthTest: false })));
+        }
+      });
+      const kp = [], kc = [];
+      for (const k of net.knots) {
+        this.knots.push({ net: net.path, index: k, world: p[k] });
+        kp.push(p[k].x, p[k].y, p[k].z);
+        const c = selected.has(`${net.path}#${k}`) ? KNOT_SEL : net.bound[k] ? KNOT_BOUND : KNOT;
+        kc.push(c.r, c.g, c.b);
+      }
+      const g = new THREE.BufferGeometry();
+      g.setAttribute('position', new THREE.Float32BufferAttribute(kp, 3));
+      g.setAttribute('color', new THREE.Float32BufferAttribute(kc, 3));
+      const pts = new THREE.Points(g, new THREE.PointsMaterial({ size: 9, sizeAttenuation: false, vertexColors: true, depthTest: false }));
+      pts.renderOrder = 2;
+      this.nets.add(pts);
+    }
+  }
+
+  setJoints(skeletons, visible) {
+    this.joints.clear();
+    this.joints.visible = visible;
+    for (const s of skeletons) {
+      const p = s.positions.map((q) => new THREE.Vector3(...q));
+      const bones = [];
+      s.parents.forEach((parent, i) => { if (parent !== null) bones.push(p[parent], p[i]); });
+      this.joints.add(new THREE.LineSegments(new THREE.BufferGeometry().setFromPoints(bones), new THREE.LineBasicMaterial({ color: 0x50ff80, depthTest: false })));
+      this.joints.add(new THREE.Points(new THREE.BufferGeometry().setFromPoints(p), new THREE.PointsMaterial({ size: 6, sizeAttenuation: false, color: 0x50ff80, depthTest: false })));
+    }
+  }
+
+  // The share of the canvas not in the background colour (a blank-render check for tests).
+  coverage() {
+    this.render();
+    const src = this.renderer.domElement;
+    const c = document.createElement('canvas');
+    c.width = src.width; c.height = src.height;
+    const g = c.getContext('2d');
+    g.drawImage(src, 0, 0);
+    const px = g.getImageData(0, 0, c.width, c.height).data;
+    const bg = this.scene.background;
+    let hit = 0;
+    for (let i = 0; i < px.length; i += 4) {
+      const d = Math.abs(px[i] - bg.r * 255) + Math.abs(px[i + 1] - bg.g * 255) + Math.abs(px[i + 2] - bg.b * 255);
+      if (d > 40) hit++;
+    }
+    return hit / (px.length / 4);
+  }
+
+  // Canvas-relative pixels of a world point (the test hook adds the canvas offset).
+  project(v) {
+    const q = v.clone().project(this.camera);
+    const r = this.renderer.domElement.getBoundingClientRect();
+    return [r.left + (q.x + 1) / 2 * r.width, r.top + (1 - q.y) / 2 * r.height];
+  }
+
+  // The mesh under a client position: {point (world), mesh path} or null.
+  pickSurface(x, y) {
+    const r = this.renderer.domElement.getBoundingClientRect();
+    const ndc = new THREE.Vector2((x - r.left) / r.width * 2 - 1, -((y - r.top) / r.height) * 2 + 1);
+    const ray = new THREE.Raycaster();
+    ray.setFromCamera(ndc, this.camera);
+    const hit = ray.intersectObjects([...this.meshes.values()], false)[0];
+    return hit ? { point: hit.point, mesh: hit.object.userData.path } : null;
+  }
+
+  // The knot nearest a client position within `radius` pixels.
+  pickKnot(x, y, radius = 10) {
+    let best = null, bestD = radius;
+    for (const k of this.knots) {
+      const [px, py] = this.project(k.world);
+      const d = Math.hypot(px - x, py - y);
+      if (d < bestD) { best = k; bestD = d; }
+    }
+    return best;
+  }
+
+  // The spline whose curve passes nearest a client position within `radius` pixels, with the
+  // world point of the nearest sample.
+  pickSpline(x, y, radius = 8) {
+    let best = null, bestD = radius;
+    for (const s of this.splines) {
+      for (const q of s.pts) {
+        const [px, py] = this.project(q);
+        const d = Math.hypot(px - x, py - y);
+        if (d < bestD) { best = { net: s.net, index: s.index, point: q }; bestD = d; }
+      }
+    }
+    return best;
+  }
+
+  // Frames the given world points (or every mesh) in view.
+  frame(points) {
+    const box = new THREE.Box3();
+    if (points?.length) points.forEach((p) => box.expandByPoint(p));
+    else for (const m of this.meshes.values()) box.expandByObject(m);
+    if (box.isEmpty()) return;
+    const sphere = box.getBoundingSphere(new THREE.Sphere());
+    const r = Math.max(sphere.radius, 0.05);
+    const dir = this.camera.position.clone().sub(this.controls.target).normalize();
+    if (dir.lengthSq() === 0) dir.set(0.3, 0.4, 1).normalize();
+    this.controls.target.copy(sphere.center);
+    this.camera.position.copy(sphere.center).addScaledVector(dir, r / Math.sin(THREE.MathUtils.degToRad(this.camera.fov / 2)) * 1.1);
+    this.camera.near = r / 100; this.camera.far = r * 100;
+    this.camera.updateProjectionMatrix();
+    this.controls.update();
+    this.render();
+  }
+}

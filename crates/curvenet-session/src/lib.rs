@@ -1,0 +1,20 @@
+//! Editing curvenet rigs in USD.
+//!
+//! A [`Session`] opens a composed stage (to read the mesh, the skeleton and the curvenet as they
+//! compose) and one layer to write (the rig layer the user names; by default the stage's root
+//! layer). Authoring operations run on plain data ([`curvenet_author::BoundCurvenet`] against a
+//! [`curvenet_geom::Surface`] of the mesh, both in the curvenet prim's local space); the session
+//! then authors the result into the edit layer and nothing else, and saves it atomically.
+//! Positions users type (stroke ends, slide offsets, mirror planes) are in world space, as a
+//! viewport shows them.
+//!
+//! Every face (CLI verbs, editor, Python) builds an [`Op`] and calls [`Session::apply`]. The
+//! session keeps what it stored, so a later [`Session::load`] continues from the edit, and
+//! [`Session::pending_layers`] hands the unsaved layers to readers that preview them
+//! (`StageReader::open_with_overrides`, `Evaluator::open_with_overrides`).
+
+mod op;
+mod session;
+
+pub use op::{NetCounts, Op, OpDetail, OpOutcome, SplitPoint};
+pub use session::{EditError, Loaded, Session};

@@ -1,0 +1,378 @@
+//! One authoring operation as plain data ([`Op`]), applied by [`Session::apply`]: the CLI's
+//! verbs, the editor's requests and Python all build an `Op` from their own input and call
+//! `apply`, so the same operation writes the same bytes whichever face asked for it.
+
+use crate::session::{EditError, Loaded, Session};
+use curvenet_author::{AuthorError, Options, Plane, SplitAt};
+use curvenet_model::Basis;
+use glam::Vec3;
+use serde_json::{json, Value};
+
+/// Where [`Op::Split`] cuts a spline.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SplitPoint {
+    /// At a curve parameter in `0..1`.
+    Parameter(f32),
+    /// At the curve point nearest a world-space position.
+    Near(Vec3),
+}
+
+/// An authoring operation on one curvenet. Positions, offsets and planes are in world space.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Op {
+    /// Starts a new curvenet on `mesh`; `deformer` (`profile` | `wire`) and `rest_pose`
+    /// (`projection` | `preceding`) are authored when given.
+    Create {
+        curvenet: String,
+        mesh: String,
+        basis: Basis,
+        deformer: Option<String>,
+        rest_pose: Option<String>,
+    },
+    /// Removes the curvenet's spec from the edit layer.
+    Delete {
+        curvenet: String,
+    },
+    /// Draws one spline per stroke between points snapped to the surface.
+    Draw {
+        curvenet: String,
+        strokes: Vec<(Vec3, Vec3)>,
+        options: Options,
+    },
+    Split {
+        curvenet: String,
+        spline: usize,
+        at: SplitPoint,
+    },
+    DeleteSpline {
+        curvenet: String,
+        splines: Vec<usize>,
+    },
+    Merge {
+        curvenet: String,
+        knots: Vec<u32>,
+    },
+    Separate {
+        curvenet: String,
+        knot: u32,
+    },
+    /// Slides a knot over the surface by a world-space offset.
+    Slide {
+        curvenet: String,
+        knot: u32,
+        by: Vec3,
+    },
+    /// Mirrors `splines` (all with `None`) across `plane` (world normal, world point; `None`:
+    /// the character's left/right plane).
+    Mirror {
+        curvenet: String,
+        splines: Option<Vec<usize>>,
+        plane: Option<(Vec3, Vec3)>,
+    },
+    /// Binds knots to weighted joints (joint path, weight).
+    Bind {
+        curvenet: String,
+        knots: Vec<u32>,
+        joints: Vec<(String, f32)>,
+    },
+    /// Removes `joints` (all when empty) from knots' bindings.
+    Unbind {
+        curvenet: String,
+        knots: Vec<u32>,
+        joints: Vec<String>,
+    },
+}
+
+impl Op {
+    /// The curvenet the operation edits.
+    pub fn curvenet(&self) -> &str {
+        match self {
+            Op::Create { curvenet, .. }
+            | Op::Delete { curvenet }
+            | Op::Draw { curvenet, .. }
+            | Op::Split { curvenet, .. }
+            | Op::DeleteSpline { curvenet, .. }
+            | Op::Merge { curvenet, .. }
+            | Op::Separate { curvenet, .. }
+            | Op::Slide { curvenet, .. }
+            | Op::Mirror { curvenet, .. }
+            | Op::Bind { curvenet, .. }
+            | Op::Unbind { curvenet, .. } => curvenet,
+        }
+    }
+}
+
+/// What an operation did, per kind.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OpDetail {
+    Created {
+        mesh: String,
+    },
+    Deleted,
+    Drawn {
+        splines: Vec<usize>,
+    },
+    Split(curvenet_author::Split),
+    DeletedSplines {
+        splines: Vec<usize>,
+    },
+    Merged {
+        knot: u32,
+    },
+    Separated {
+        knots: Vec<u32>,
+    },
+    Slid {
+        knot: u32,
+        position: Vec3,
+    },
+    Mirrored {
+        pairs: Vec<(usize, usize)>,
+    },
+    Bound {
+        knots: Vec<u32>,
+        joints: Vec<(String, f32)>,
+    },
+    Unbound {
+        knots: Vec<u32>,
+    },
+}
+
+/// The size of a curvenet after an operation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NetCounts {
+    pub splines: usize,
+    pub knots: usize,
+    pub control_points: usize,
+}
+
+/// The answer to [`Session::apply`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct OpOutcome {
+    pub curvenet: String,
+    pub detail: OpDetail,
+    /// The curvenet's size afterwards (`None` after a delete).
+    pub counts: Option<NetCounts>,
+}
+
+impl OpOutcome {
+    /// The report as the CLI's `--json` prints it (without the file fields the CLI adds).
+    pub fn to_json(&self) -> Value {
+        let mut v = match &self.detail {
+            OpDetail::Created { mesh } => json!({"created": self.curvenet, "mesh": mesh}),
+            OpDetail::Deleted => json!({"deleted": self.curvenet}),
+            OpDetail::Drawn { splines } => json!({"drawn": splines}),
+            OpDetail::Split(s) => {
+                json!({"knot": s.knot, "first": s.first, "second": s.second, "t": s.t})
+            }
+            OpDetail::DeletedSplines { splines } => json!({"deletedSplines": splines}),
+            OpDetail::Merged { knot } => json!({"knot": knot}),
+            OpDetail::Separated { knots } => json!({"knots": knots}),
+            OpDetail::Slid { knot, position } => {
+                json!({"knot": knot, "position": position.to_array()})
+            }
+            OpDetail::Mirrored { pairs } => json!({"pairs": pairs}),
+            OpDetail::Bound { knots, joints } => json!({"bound": knots, "joints": joints}),
+            OpDetail::Unbound { knots } => json!({"unbound": knots}),
+        };
+        if let (Some(c), Some(obj)) = (self.counts, v.as_object_mut()) {
+            obj.insert("splines".into(), json!(c.splines));
+            obj.insert("controlPoints".into(), json!(c.control_points));
+            obj.insert("knots".into(), json!(c.knots));
+        }
+        v
+    }
+}
+
+fn check_token(what: &str, value: &Option<String>, allowed: &[&str]) -> Result<(), String> {
+    match value {
+        Some(v) if !allowed.contains(&v.as_str()) => Err(format!(
+            "{what} {v}: expected one of {}",
+            allowed.join(", ")
+        )),
+        _ => Ok(()),
+    }
+}
+
+impl Session {
+    /// Applies `op` and authors the result into the edit layer (in memory; [`Session::save`]
+    /// writes it). On error nothing has changed, in the layer or in the session.
+    pub fn apply(&mut self, op: &Op) -> Result<OpOutcome, EditError> {
+        let curvenet = op.curvenet().to_string();
+        match op {
+            Op::Delete { .. } => {
+                if !self.delete(&curvenet)? {
+                    return Err(self.err(format!(
+                        "{curvenet}: the edit layer {} has no spec for it",
+                        self.layer_path().display()
+                    )));
+                }
+                Ok(OpOutcome {
+                    curvenet,
+                    detail: OpDetail::Deleted,
+                    counts: None,
+                })
+            }
+            Op::Create {
+                mesh,
+                basis,
+                deformer,
+                rest_pose,
+                ..
+            } => {
+                check_token("deformer", deformer, &["profile", "wire"])
+                    .and_then(|()| check_token("restPose", rest_pose, &["projection", "preceding"]))
+                    .map_err(|m| self.err(m))?;
+                let mut loaded = self.create(&curvenet, mesh, *basis)?;
+                loaded.deformer = deformer.clone();
+                loaded.rest_pose = rest_pose.clone();
+                let counts = counts(&loaded);
+                self.store_owned(loaded)?;
+                Ok(OpOutcome {
+                    curvenet,
+                    detail: OpDetail::Created { mesh: mesh.clone() },
+                    counts: Some(counts),
+                })
+            }
+            _ => {
+                let (mut loaded, was_edited) = self.take_edited(&curvenet)?;
+                let before = loaded.net.clone();
+                let result = edit(&mut loaded, op, self.stage_path());
+                let result = match result {
+                    Ok(detail) => {
+                        let counts = counts(&loaded);
+                        // `store` authors nothing when it fails, so the session is unchanged.
+                        match self.store(&loaded) {
+                            Ok(()) => Ok(OpOutcome {
+                                curvenet,
+                                detail,
+                                counts: Some(counts),
+                            }),
+                            Err(e) => Err(e),
+                        }
+                    }
+                    Err(e) => Err(e),
+                };
+                if result.is_err() && was_edited {
+                    loaded.net = before;
+                    self.put_back(loaded);
+                }
+                result
+            }
+        }
+    }
+}
+
+fn counts(l: &Loaded) -> NetCounts {
+    NetCounts {
+        splines: l.net.num_splines(),
+        knots: l.net.knots().len(),
+        control_points: l.net.num_points(),
+    }
+}
+
+/// The curvenet operations, on a loaded curvenet.
+fn edit(loaded: &mut Loaded, op: &Op, stage: &std::path::Path) -> Result<OpDetail, EditError> {
+    let fail = |l: &Loaded, e: AuthorError| l.author_error(stage, e);
+    let surface = loaded.surface.clone();
+    Ok(match op {
+        Op::Draw {
+            strokes, options, ..
+        } => {
+            let local: Vec<(Vec3, Vec3)> = strokes
+                .iter()
+                .map(|&(a, b)| (loaded.to_local(a), loaded.to_local(b)))
+                .collect();
+            let splines = loaded
+                .net
+                .draw(&surface, &local, options)
+                .map_err(|e| fail(loaded, e))?;
+            OpDetail::Drawn { splines }
+        }
+        Op::Split { spline, at, .. } => {
+            let how = match *at {
+                SplitPoint::Parameter(t) => SplitAt::Parameter(t),
+                SplitPoint::Near(p) => SplitAt::NearestTo(loaded.to_local(p)),
+            };
+            let s = loaded
+                .net
+                .split(Some(&surface), *spline, how)
+                .map_err(|e| fail(loaded, e))?;
+            OpDetail::Split(s)
+        }
+        Op::DeleteSpline { splines, .. } => {
+            loaded
+                .net
+                .delete_splines(splines)
+                .map_err(|e| fail(loaded, e))?;
+            OpDetail::DeletedSplines {
+                splines: splines.clone(),
+            }
+        }
+        Op::Merge { knots, .. } => {
+            let m = loaded
+                .net
+                .merge_knots(&surface, knots)
+                .map_err(|e| fail(loaded, e))?;
+            OpDetail::Merged { knot: m.knot }
+        }
+        Op::Separate { knot, .. } => {
+            let knots = loaded
+                .net
+                .separate_knot(*knot)
+                .map_err(|e| fail(loaded, e))?;
+            OpDetail::Separated { knots }
+        }
+        Op::Slide { knot, by, .. } => {
+            let offset = loaded.vector_to_local(*by);
+            let at = loaded
+                .net
+                .slide_knot(&surface, *knot, offset)
+                .map_err(|e| fail(loaded, e))?;
+            OpDetail::Slid {
+                knot: *knot,
+                position: at.position,
+            }
+        }
+        Op::Mirror { splines, plane, .. } => {
+            let plane = match plane {
+                Some((n, p)) => Plane::new(loaded.vector_to_local(*n), loaded.to_local(*p))
+                    .map_err(|e| fail(loaded, e))?,
+                None => Plane::character(&surface),
+            };
+            let m = loaded
+                .net
+                .mirror_splines(&surface, &plane, splines.as_deref(), &Options::default())
+                .map_err(|e| fail(loaded, e))?;
+            OpDetail::Mirrored { pairs: m.pairs }
+        }
+        Op::Bind { knots, joints, .. } => {
+            let refs: Vec<(&str, f32)> = joints.iter().map(|(n, w)| (n.as_str(), *w)).collect();
+            loaded
+                .net
+                .bind_knots(knots, &refs)
+                .map_err(|e| fail(loaded, e))?;
+            OpDetail::Bound {
+                knots: knots.clone(),
+                joints: joints.clone(),
+            }
+        }
+        Op::Unbind { knots, joints, .. } => {
+            let names: Vec<&str> = joints.iter().map(String::as_str).collect();
+            let which = (!names.is_empty()).then_some(names.as_slice());
+            loaded
+                .net
+                .unbind_knots(knots, which)
+                .map_err(|e| fail(loaded, e))?;
+            OpDetail::Unbound {
+                knots: knots.clone(),
+            }
+        }
+        Op::Create { .. } | Op::Delete { .. } => {
+            return Err(EditError::Other {
+                file: stage.to_path_buf(),
+                message: "internal: create and delete are not curvenet edits".into(),
+            })
+        }
+    })
+}

@@ -1,0 +1,491 @@
+use curvenet_author::{AuthorError, BoundCurvenet, PointInfluences};
+use curvenet_geom::Surface;
+use curvenet_model::{Basis, Scene};
+use curvenet_usd::rig::{BindingSpec, CurvenetSpec, RigLayer};
+use curvenet_usd::tokens::{self, UsdToken};
+use curvenet_usd::{StageReader, UsdError};
+use glam::{DMat4, Vec3};
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// An edit that could not be made. Nothing has been written when one is returned.
+#[derive(Debug, thiserror::Error)]
+pub enum EditError {
+    #[error("{0}")]
+    Usd(#[from] UsdError),
+    // The author error is part of this message, not a separate cause, so reports print it once.
+    #[error("{file}: {curvenet}: {error}")]
+    Author {
+        file: PathBuf,
+        curvenet: String,
+        error: AuthorError,
+    },
+    #[error("{file}: {message}")]
+    Other { file: PathBuf, message: String },
+}
+
+/// A curvenet ready for editing, with the surface it is drawn on.
+#[derive(Clone)]
+pub struct Loaded {
+    pub path: String,
+    pub net: BoundCurvenet,
+    /// The mesh, in the curvenet prim's local space.
+    pub surface: Surface,
+    pub mesh: String,
+    /// The skeleton the knots bind to: the curvenet's own, else its mesh's.
+    pub skeleton: Option<String>,
+    /// World space to the curvenet prim's local space.
+    pub world_to_local: DMat4,
+    /// Whether the curvenet already exists on the stage.
+    pub exists: bool,
+    /// A deformer method to author (`profile` | `wire`); `None` leaves it as it is.
+    pub deformer: Option<String>,
+    /// A rest pose to author (`projection` | `preceding`); `None` leaves it as it is.
+    pub rest_pose: Option<String>,
+    was_bound: bool,
+}
+
+impl Loaded {
+    /// A world-space position in the curvenet's local space.
+    pub fn to_local(&self, p: Vec3) -> Vec3 {
+        self.world_to_local.transform_point3(p.as_dvec3()).as_vec3()
+    }
+
+    /// A world-space direction (an offset, a plane normal) in the curvenet's local space.
+    pub fn vector_to_local(&self, v: Vec3) -> Vec3 {
+        self.world_to_local
+            .transform_vector3(v.as_dvec3())
+            .as_vec3()
+    }
+
+    pub fn author_error(&self, file: &Path, source: AuthorError) -> EditError {
+        EditError::Author {
+            file: file.to_path_buf(),
+            curvenet: self.path.clone(),
+            error: source,
+        }
+    }
+}
+
+pub struct Session {
+    stage: PathBuf,
+    reader: StageReader,
+    scene: Scene,
+    layer: RigLayer,
+    /// The edit layer is not in the stage's layer stack yet: sublayer it into the root on save.
+    sublayer_into_root: Option<String>,
+    /// The edit layer's text when the session opened, for dry-run diffs.
+    original_text: String,
+    /// Things the user should hear about (`FILE: PRIM: message`), for the caller to print.
+    warnings: Vec<String>,
+    /// The curvenets stored in this session, as stored: the stage as opened does not show them,
+    /// and a later [`Session::load`] must continue from the edit.
+    edited: BTreeMap<String, Loaded>,
+    /// Curvenets deleted in this session, which the stage as opened still shows.
+    deleted: BTreeSet<String>,
+}
+
+impl Session {
+    /// Opens `stage` and the layer edits go to: `layer`, or the stage's root layer.
+    pub fn open(stage: &Path, layer: Option<&Path>) -> Result<Session, EditError> {
+        let mut reader = StageReader::open(stage)?;
+        let scene = reader.read_scene()?;
+        let target = layer
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| stage.to_path_buf());
+        let in_stack = layer_in_stack(&reader, &target);
+        let sublayer_into_root = if in_stack {
+            None
+        } else {
+            let root_dir = stage.parent().unwrap_or(Path::new("."));
+            let dir = if root_dir.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                root_dir
+            };
+            // The one relative-path policy of the USD edge, as bakes use for their sublayer.
+            Some(
+                curvenet_usd::layer::relative_path(&target, dir)
+                    .unwrap_or_else(|_| target.display().to_string()),
+            )
+        };
+        let layer = RigLayer::open_or_create(&target)?;
+        let original_text = if layer.was_created() {
+            String::new()
+        } else {
+            layer.to_text()?
+        };
+        Ok(Session {
+            original_text,
+            stage: stage.to_path_buf(),
+            reader,
+            scene,
+            layer,
+            sublayer_into_root,
+            warnings: Vec::new(),
+            edited: BTreeMap::new(),
+            deleted: BTreeSet::new(),
+        })
+    }
+
+    /// The warnings gathered so far (each once), leaving none.
+    pub fn take_warnings(&mut self) -> Vec<String> {
+        std::mem::take(&mut self.warnings)
+    }
+
+    pub fn stage_path(&self) -> &Path {
+        &self.stage
+    }
+
+    pub fn layer_path(&self) -> &Path {
+        self.layer.path()
+    }
+
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    pub(crate) fn err(&self, message: impl std::fmt::Display) -> EditError {
+        EditError::Other {
+            file: self.stage.clone(),
+            message: message.to_string(),
+        }
+    }
+
+    fn author_err(&self, curvenet: &str, error: AuthorError) -> EditError {
+        EditError::Author {
+            file: self.stage.clone(),
+            curvenet: curvenet.to_string(),
+            error,
+        }
+    }
+
+    fn world_to_local(&mut self, prim: &str) -> Result<DMat4, EditError> {
+        // A curvenet not yet defined sits under its parent's transform.
+        let owner = if self.scene.curvenets.iter().any(|c| c.path == prim) {
+            prim.to_string()
+        } else {
+            match prim.rsplit_once('/') {
+                Some(("", _)) | None => return Ok(DMat4::IDENTITY),
+                Some((parent, _)) => parent.to_string(),
+            }
+        };
+        let start = self.scene.time.start;
+        Ok(self.reader.local_to_world(&owner, start)?.inverse())
+    }
+
+    /// The skeleton (index into the scene's) that skins `mesh`, if any.
+    fn mesh_skeleton(&self, mesh: &str) -> Option<usize> {
+        self.scene
+            .meshes
+            .iter()
+            .find(|m| m.path == mesh)
+            .and_then(|m| m.binding.as_ref())
+            .map(|b| b.skeleton)
+    }
+
+    /// The surface of `mesh` expressed in the local space of prim `curvenet`: its limit surface
+    /// when its `subdivisionScheme` subdivides (what renderers show), else its polygons. A build
+    /// without OpenSubdiv uses the polygons and says so once in [`Session::take_warnings`].
+    fn surface(&mut self, mesh: &str, curvenet: &str) -> Result<(Surface, DMat4), EditError> {
+        let prim = self
+            .scene
+            .meshes
+            .iter()
+            .find(|m| m.path == mesh)
+            .ok_or_else(|| self.err(format!("{mesh}: no such mesh on the stage")))?;
+        let mut sub = prim.subdiv_mesh();
+        let start = self.scene.time.start;
+        let to_world = self.reader.local_to_world(mesh, start)?;
+        let world_to_local = self.world_to_local(curvenet)?;
+        let xf = world_to_local * to_world;
+        for p in &mut sub.mesh.points {
+            *p = xf.transform_point3(p.as_dvec3()).as_vec3();
+        }
+        let (surface, warning) = curvenet_subdiv::authoring_surface(&sub)
+            .map_err(|e| self.err(format!("{mesh}: {e}")))?;
+        if let Some(w) = warning {
+            let w = format!("{}: {mesh}: {w}", self.stage.display());
+            if !self.warnings.contains(&w) {
+                self.warnings.push(w);
+            }
+        }
+        Ok((surface, world_to_local))
+    }
+
+    /// Loads an existing curvenet for editing: as this session last stored it, else as the
+    /// stage composes it.
+    pub fn load(&mut self, curvenet: &str) -> Result<Loaded, EditError> {
+        if let Some(l) = self.edited.get(curvenet) {
+            return Ok(l.clone());
+        }
+        self.load_from_stage(curvenet)
+    }
+
+    /// The curvenets stored in this session, by path, as stored.
+    pub fn edited(&self) -> &BTreeMap<String, Loaded> {
+        &self.edited
+    }
+
+    /// Whether `curvenet` was deleted in this session (the stage as opened still has it).
+    pub fn is_deleted(&self, curvenet: &str) -> bool {
+        self.deleted.contains(curvenet)
+    }
+
+    /// The curvenet to edit, and whether it came from this session's edits; [`Session::apply`]
+    /// moves it out rather than copying its surface.
+    pub(crate) fn take_edited(&mut self, curvenet: &str) -> Result<(Loaded, bool), EditError> {
+        match self.edited.remove(curvenet) {
+            Some(l) => Ok((l, true)),
+            None => Ok((self.load_from_stage(curvenet)?, false)),
+        }
+    }
+
+    /// Returns a curvenet [`Session::take_edited`] took, unchanged.
+    pub(crate) fn put_back(&mut self, loaded: Loaded) {
+        self.edited.insert(loaded.path.clone(), loaded);
+    }
+
+    fn load_from_stage(&mut self, curvenet: &str) -> Result<Loaded, EditError> {
+        if self.deleted.contains(curvenet) {
+            return Err(self.err(format!(
+                "{curvenet}: deleted in this session (save and reopen to edit it again)"
+            )));
+        }
+        let c = self
+            .scene
+            .curvenets
+            .iter()
+            .find(|c| c.path == curvenet)
+            .cloned()
+            .ok_or_else(|| self.err(format!("{curvenet}: no such curvenet on the stage")))?;
+        let mesh = c
+            .surface
+            .clone()
+            .ok_or_else(|| self.err(format!("{curvenet}.{}: names no mesh", tokens::SURFACE)))?;
+        let (surface, world_to_local) = self.surface(&mesh, curvenet)?;
+        let skel_index = c
+            .binding
+            .as_ref()
+            .map(|b| b.skeleton)
+            .or_else(|| self.mesh_skeleton(&mesh));
+        let joints = skel_index
+            .map(|s| self.scene.skeletons[s].skeleton.joints.clone())
+            .unwrap_or_default();
+        let n = c.curvenet.points.len();
+        let bindings = match &c.binding {
+            Some(b) => {
+                let (idx, w) = b.influences.arrays();
+                let idx: Vec<i32> = idx.iter().map(|&i| i as i32).collect();
+                PointInfluences::from_primvars(
+                    joints,
+                    &idx,
+                    w,
+                    b.influences.per_point(),
+                    b.influences.is_rigid(),
+                    n,
+                )
+                .map_err(|e| self.author_err(curvenet, e))?
+            }
+            None => PointInfluences::unbound(joints, n),
+        };
+        let widths = self.widths(curvenet, n)?;
+        let net = BoundCurvenet::from_parts(c.curvenet.clone(), bindings, widths)
+            .map_err(|e| self.author_err(curvenet, e))?;
+        Ok(Loaded {
+            path: curvenet.to_string(),
+            net,
+            surface,
+            mesh,
+            skeleton: skel_index.map(|s| self.scene.skeletons[s].path.clone()),
+            world_to_local,
+            exists: true,
+            deformer: None,
+            rest_pose: None,
+            was_bound: c.binding.is_some(),
+        })
+    }
+
+    fn widths(&self, curvenet: &str, n: usize) -> Result<Vec<f32>, EditError> {
+        let w = self
+            .reader
+            .float_array(curvenet, tokens::WIDTHS)?
+            .unwrap_or_default();
+        // Missing or stale display sizes are recomputed by the operations that need them.
+        Ok(if w.len() == n { w } else { vec![0.0; n] })
+    }
+
+    /// Starts a new, empty curvenet on `mesh` (not yet written: [`Session::store`] does that).
+    pub fn create(
+        &mut self,
+        curvenet: &str,
+        mesh: &str,
+        basis: Basis,
+    ) -> Result<Loaded, EditError> {
+        // One deleted in this session stays refused while the stage as opened has it.
+        let stored = self.edited.contains_key(curvenet);
+        if stored || self.scene.curvenets.iter().any(|c| c.path == curvenet) {
+            return Err(self.err(format!("{curvenet}: a curvenet already exists there")));
+        }
+        if self.reader.is_defined(curvenet) {
+            return Err(self.err(format!("{curvenet}: a prim already exists there")));
+        }
+        let (surface, world_to_local) = self.surface(mesh, curvenet)?;
+        let skel = self.mesh_skeleton(mesh);
+        let joints = skel
+            .map(|s| self.scene.skeletons[s].skeleton.joints.clone())
+            .unwrap_or_default();
+        let net = BoundCurvenet::new(basis, joints).map_err(|e| self.author_err(curvenet, e))?;
+        Ok(Loaded {
+            path: curvenet.to_string(),
+            net,
+            surface,
+            mesh: mesh.to_string(),
+            skeleton: skel.map(|s| self.scene.skeletons[s].path.clone()),
+            world_to_local,
+            exists: false,
+            deformer: None,
+            rest_pose: None,
+            was_bound: false,
+        })
+    }
+
+    /// Authors `loaded` into the edit layer (in memory; [`Session::save`] writes it); later
+    /// loads in this session return it.
+    pub fn store(&mut self, loaded: &Loaded) -> Result<(), EditError> {
+        self.author(loaded)?;
+        self.remember(loaded.clone());
+        Ok(())
+    }
+
+    /// [`Session::store`] without the copy.
+    pub(crate) fn store_owned(&mut self, loaded: Loaded) -> Result<(), EditError> {
+        self.author(&loaded)?;
+        self.remember(loaded);
+        Ok(())
+    }
+
+    fn remember(&mut self, mut loaded: Loaded) {
+        // What is authored now is what the next store starts from, as a reload would see it.
+        loaded.was_bound |= loaded
+            .net
+            .influences()
+            .per_point
+            .iter()
+            .any(|i| !i.is_empty());
+        self.deleted.remove(&loaded.path);
+        self.edited.insert(loaded.path.clone(), loaded);
+    }
+
+    fn author(&mut self, loaded: &Loaded) -> Result<(), EditError> {
+        let net = &loaded.net;
+        let c = net.curvenet();
+        let bindings = net.influences();
+        let bound = bindings.per_point.iter().any(|i| !i.is_empty());
+        let binding = if bound {
+            let skeleton = loaded.skeleton.clone().ok_or_else(|| {
+                self.err(format!(
+                    "{}: knots are bound but no skeleton is known",
+                    loaded.path
+                ))
+            })?;
+            let packed = bindings.to_packed();
+            let (indices, weights) = packed.arrays();
+            Some(Some(BindingSpec {
+                skeleton,
+                joints: bindings.joints.clone(),
+                element_size: packed.per_point(),
+                indices: indices.iter().map(|&j| j as i32).collect(),
+                weights: weights.to_vec(),
+            }))
+        } else if loaded.was_bound {
+            Some(None)
+        } else {
+            None
+        };
+        let spec = CurvenetSpec {
+            points: Some(c.points.clone()),
+            spline_indices: Some(
+                c.splines
+                    .iter()
+                    .flat_map(|s| s.iter().map(|&i| i as i32))
+                    .collect(),
+            ),
+            widths: Some(net.widths().to_vec()),
+            basis: (!loaded.exists).then(|| c.basis.token().to_string()),
+            surface: (!loaded.exists).then(|| loaded.mesh.clone()),
+            deformer: loaded.deformer.clone(),
+            rest_pose: loaded.rest_pose.clone(),
+            binding,
+        };
+        self.layer
+            .write_curvenet(&loaded.path, &spec, !loaded.exists)?;
+        Ok(())
+    }
+
+    /// Removes a curvenet's spec from the edit layer. Errors if the curvenet is defined in
+    /// another layer (deleting it there is that layer's business).
+    pub fn delete(&mut self, curvenet: &str) -> Result<bool, EditError> {
+        let removed = self.layer.remove_prim(curvenet)?;
+        if removed {
+            self.edited.remove(curvenet);
+            self.deleted.insert(curvenet.to_string());
+        }
+        Ok(removed)
+    }
+
+    /// The layers as saving would write them, for reading the pending edit without writing it
+    /// (`StageReader::open_with_overrides`): the edit layer, and the stage's root layer when
+    /// the edit layer is new to it. Each as (file path, usda text).
+    pub fn pending_layers(&self) -> Result<Vec<(PathBuf, String)>, EditError> {
+        let mut layers = vec![(self.layer.path().to_path_buf(), self.layer.to_text()?)];
+        if let Some(sub) = &self.sublayer_into_root {
+            let mut root = RigLayer::open_or_create(&self.stage)?;
+            root.add_sublayer(sub)?;
+            layers.push((self.stage.clone(), root.to_text()?));
+        }
+        Ok(layers)
+    }
+
+    /// The edit layer as text.
+    pub fn layer_text(&self) -> Result<String, EditError> {
+        Ok(self.layer.to_text()?)
+    }
+
+    /// What saving would change in the edit layer, as a unified diff of its text.
+    pub fn pending_diff(&self) -> Result<String, EditError> {
+        let after = self.layer.to_text()?;
+        let diff = similar::TextDiff::from_lines(&self.original_text, &after);
+        let name = self.layer.path().display().to_string();
+        Ok(diff
+            .unified_diff()
+            .context_radius(2)
+            .header(&name, &name)
+            .to_string())
+    }
+
+    /// Writes the edit layer (atomically) and, if it is new to the stage, sublayers it into the
+    /// stage's root layer.
+    pub fn save(&mut self) -> Result<Vec<PathBuf>, EditError> {
+        let mut written = vec![self.layer.path().to_path_buf()];
+        self.layer.save()?;
+        if let Some(sub) = self.sublayer_into_root.take() {
+            let mut root = RigLayer::open_or_create(&self.stage)?;
+            if root.add_sublayer(&sub)? {
+                root.save()?;
+                written.push(self.stage.clone());
+            }
+        }
+        Ok(written)
+    }
+}
+
+fn layer_in_stack(reader: &StageReader, target: &Path) -> bool {
+    let Ok(target) = std::fs::canonicalize(target) else {
+        return false;
+    };
+    reader
+        .layer_stack()
+        .iter()
+        .any(|id| std::fs::canonicalize(id).is_ok_and(|p| p == target))
+}

@@ -1,0 +1,212 @@
+//! A session on a copy of the example arm: an operation changes the edit layer and nothing else,
+//! and until it is saved (a dry run) nothing on disk changes at all.
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may panic: that is a failed test
+
+use curvenet_model::Basis;
+use curvenet_session::{Op, Session};
+use curvenet_usd::StageReader;
+use glam::Vec3;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// A copy of `examples/arm` in a temporary directory.
+fn arm_copy() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/arm");
+    for entry in std::fs::read_dir(src).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "usda") {
+            std::fs::copy(&path, dir.path().join(path.file_name().unwrap())).unwrap();
+        }
+    }
+    dir
+}
+
+/// Every file in `dir` with its bytes.
+fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            let bytes = std::fs::read(&p).unwrap();
+            (p, bytes)
+        })
+        .collect()
+}
+
+fn changed(before: &BTreeMap<PathBuf, Vec<u8>>, after: &BTreeMap<PathBuf, Vec<u8>>) -> Vec<String> {
+    let mut names: Vec<String> = after
+        .iter()
+        .filter(|(p, b)| before.get(*p) != Some(*b))
+        .chain(before.iter().filter(|(p, _)| !after.contains_key(*p)))
+        .map(|(p, _)| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+/// Slides knot 0 of the elbow ring a little and stores it in the session's edit layer.
+fn slide(session: &mut Session) {
+    let mut loaded = session.load("/Arm/ElbowNet").unwrap();
+    let offset = loaded.vector_to_local(Vec3::new(0.05, 0.0, 0.0));
+    let surface = loaded.surface.clone();
+    loaded.net.slide_knot(&surface, 0, offset).unwrap();
+    session.store(&loaded).unwrap();
+}
+
+#[test]
+fn an_edit_writes_only_the_edit_layer() {
+    let dir = arm_copy();
+    let (shot, rig) = (dir.path().join("shot.usda"), dir.path().join("rig.usda"));
+    let before = snapshot(dir.path());
+    let mut session = Session::open(&shot, Some(&rig)).unwrap();
+    slide(&mut session);
+    // Not saved (what --dry-run does): a diff of the layer, and nothing on disk changed.
+    let pending = session.pending_diff().unwrap();
+    assert!(pending.contains("points"), "{pending}");
+    assert_eq!(
+        changed(&before, &snapshot(dir.path())),
+        Vec::<String>::new()
+    );
+
+    let written = session.save().unwrap();
+    assert_eq!(written, vec![rig.clone()]);
+    assert_eq!(changed(&before, &snapshot(dir.path())), ["rig.usda"]);
+    // The edit composes: the knot moved on the stage.
+    let old = Session::open(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/arm/shot.usda"),
+        None,
+    )
+    .unwrap()
+    .scene()
+    .curvenets[0]
+        .curvenet
+        .points[0];
+    let new = Session::open(&shot, None).unwrap().scene().curvenets[0]
+        .curvenet
+        .points[0];
+    assert!(old.distance(new) > 0.01, "{old} → {new}");
+}
+
+#[test]
+fn a_new_layer_is_sublayered_into_the_root_on_save_only() {
+    let dir = arm_copy();
+    let shot = dir.path().join("shot.usda");
+    let layer = dir.path().join("rig_fix.usda");
+    let before = snapshot(dir.path());
+    let mut session = Session::open(&shot, Some(&layer)).unwrap();
+    slide(&mut session);
+    assert!(!session.pending_diff().unwrap().is_empty());
+    drop(session);
+    assert_eq!(
+        changed(&before, &snapshot(dir.path())),
+        Vec::<String>::new()
+    );
+
+    let mut session = Session::open(&shot, Some(&layer)).unwrap();
+    slide(&mut session);
+    let written = session.save().unwrap();
+    assert_eq!(written, vec![layer.clone(), shot.clone()]);
+    assert_eq!(
+        changed(&before, &snapshot(dir.path())),
+        ["rig_fix.usda", "shot.usda"]
+    );
+    let root = std::fs::read_to_string(&shot).unwrap();
+    assert!(root.contains("rig_fix.usda"), "{root}");
+}
+
+fn slide_op(by: Vec3) -> Op {
+    Op::Slide {
+        curvenet: "/Arm/ElbowNet".into(),
+        knot: 0,
+        by,
+    }
+}
+
+#[test]
+fn the_session_sees_its_own_edits() {
+    let dir = arm_copy();
+    let (shot, rig) = (dir.path().join("shot.usda"), dir.path().join("rig.usda"));
+    let mut session = Session::open(&shot, Some(&rig)).unwrap();
+    let start = session.load("/Arm/ElbowNet").unwrap().net.curvenet().points[0];
+    let out = session.apply(&slide_op(Vec3::new(0.05, 0.0, 0.0))).unwrap();
+    let j = out.to_json();
+    assert_eq!(j["knot"], 0);
+    assert_eq!(j["knots"], 12);
+    assert!(j["position"].is_array() && j["splines"].is_number(), "{j}");
+    let once = session.load("/Arm/ElbowNet").unwrap().net.curvenet().points[0];
+    assert!(start.distance(once) > 0.01, "{start} → {once}");
+    // A second operation continues from the first, as a second CLI call on the saved layer would.
+    session.apply(&slide_op(Vec3::new(0.05, 0.0, 0.0))).unwrap();
+    let twice = session.load("/Arm/ElbowNet").unwrap().net.curvenet().points[0];
+    assert!(once.distance(twice) > 0.01, "{once} → {twice}");
+    assert!(session.edited().contains_key("/Arm/ElbowNet"));
+
+    // A refused operation changes neither the layer nor what the session holds.
+    let text = session.layer_text().unwrap();
+    let refused = Op::Merge {
+        curvenet: "/Arm/ElbowNet".into(),
+        knots: vec![0, 12],
+    };
+    let e = session.apply(&refused).unwrap_err().to_string();
+    assert!(e.contains("merging would collapse spline"), "{e}");
+    assert_eq!(session.layer_text().unwrap(), text);
+    assert_eq!(
+        session.load("/Arm/ElbowNet").unwrap().net.curvenet().points[0],
+        twice
+    );
+
+    // Created, then deleted: gone for this session, and creatable again.
+    let create = Op::Create {
+        curvenet: "/Arm/Net2".into(),
+        mesh: "/Arm/Mesh".into(),
+        basis: Basis::Bezier,
+        deformer: None,
+        rest_pose: None,
+    };
+    session.apply(&create).unwrap();
+    let again = session.apply(&create).unwrap_err().to_string();
+    assert!(again.contains("a curvenet already exists there"), "{again}");
+    session
+        .apply(&Op::Delete {
+            curvenet: "/Arm/Net2".into(),
+        })
+        .unwrap();
+    assert!(session.is_deleted("/Arm/Net2"));
+    let gone = session.load("/Arm/Net2").err().unwrap().to_string();
+    assert!(gone.contains("deleted in this session"), "{gone}");
+    session.apply(&create).unwrap();
+    assert!(session.load("/Arm/Net2").is_ok());
+}
+
+#[test]
+fn the_pending_layers_compose_as_the_saved_stage_would() {
+    let dir = arm_copy();
+    let shot = dir.path().join("shot.usda");
+    // A new layer, so the pending state includes the root with it sublayered.
+    let layer = dir.path().join("rig_fix.usda");
+    let before = snapshot(dir.path());
+    let mut session = Session::open(&shot, Some(&layer)).unwrap();
+    session.apply(&slide_op(Vec3::new(0.1, 0.0, 0.0))).unwrap();
+    let pending = session.pending_layers().unwrap();
+    assert_eq!(pending.len(), 2, "the edit layer and the root");
+    let point = |reader: &mut StageReader| {
+        let scene = reader.read_scene().unwrap();
+        let net = scene
+            .curvenets
+            .iter()
+            .find(|c| c.path == "/Arm/ElbowNet")
+            .unwrap();
+        net.curvenet.points[0]
+    };
+    let previewed = point(&mut StageReader::open_with_overrides(&shot, &pending).unwrap());
+    let edited = session.load("/Arm/ElbowNet").unwrap().net.curvenet().points[0];
+    assert_eq!(previewed, edited);
+    assert_ne!(previewed, point(&mut StageReader::open(&shot).unwrap()));
+    assert_eq!(
+        changed(&before, &snapshot(dir.path())),
+        Vec::<String>::new()
+    );
+    session.save().unwrap();
+    assert_eq!(point(&mut StageReader::open(&shot).unwrap()), previewed);
+}

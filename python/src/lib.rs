@@ -1,0 +1,309 @@
+//! `curvenet._native`: the Python module's native half, thin over the library crates.
+//!
+//! Each function converts Python values to the library's, calls it, and converts back; rich
+//! results cross as JSON text (the CLI's `--json` documents, the editor's operation format) that
+//! `curvenet/__init__.py` parses, so there is one serialisation of each and no second schema.
+//!
+//! The GIL: openusd's stage is not `Send`, so [`Stage`] and [`EditSession`] are `unsendable`
+//! (PyO3 refuses their use from another thread) and run on the calling thread holding the GIL.
+//! Calls that take only paths and open their own stage inside (`bake`, `check`, `diff`,
+//! `cli_main`) release it for their whole run: nothing of openusd's crosses a thread.
+
+use curvenet_eval::bake::{bake_with, ChunkPart, Chunking};
+use curvenet_eval::{Deformed, EvalError, Evaluator, UsdError};
+use curvenet_session::EditError;
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+
+/// A `curvenet.Error` subclass (defined in `curvenet/_errors.py`, so Python code can subclass and
+/// document them) carrying the file, prim and property the library names.
+fn error(
+    py: Python<'_>,
+    class: &str,
+    message: String,
+    file: Option<&Path>,
+    prim: Option<&str>,
+    property: Option<&str>,
+) -> PyErr {
+    let made = py.import("curvenet._errors").and_then(|m| {
+        m.getattr(class)?.call1((
+            message.clone(),
+            file.map(|f| f.display().to_string()),
+            prim,
+            property,
+        ))
+    });
+    match made {
+        Ok(e) => PyErr::from_value(e),
+        Err(e) => e,
+    }
+}
+
+/// The file itself (missing, not USD, bad metadata), a prim, or one of its properties.
+fn usd_error(py: Python<'_>, e: &UsdError) -> PyErr {
+    let class = match (&e.prim, &e.property) {
+        (None, _) => "FileError",
+        (Some(_), None) => "PrimError",
+        (Some(_), Some(_)) => "PropertyError",
+    };
+    error(
+        py,
+        class,
+        e.to_string(),
+        Some(&e.file),
+        e.prim.as_deref(),
+        e.property.as_deref(),
+    )
+}
+
+fn eval_error(py: Python<'_>, e: &EvalError) -> PyErr {
+    match e {
+        EvalError::Usd(u) => usd_error(py, u),
+        EvalError::Deformer { file, prim, .. } => error(
+            py,
+            "DeformerError",
+            e.to_string(),
+            Some(file),
+            Some(prim),
+            e.property(),
+        ),
+    }
+}
+
+/// A session's own error: USD input, an authoring refusal on a curvenet, or another problem.
+fn edit_error(py: Python<'_>, e: &EditError) -> PyErr {
+    match e {
+        EditError::Usd(u) => usd_error(py, u),
+        EditError::Author { file, curvenet, .. } => error(
+            py,
+            "EditError",
+            e.to_string(),
+            Some(file),
+            Some(curvenet),
+            None,
+        ),
+        EditError::Other { file, .. } => {
+            error(py, "EditError", e.to_string(), Some(file), None, None)
+        }
+    }
+}
+
+fn json_text(value: &impl serde::Serialize) -> PyResult<String> {
+    serde_json::to_string(value).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// A composed stage, opened and bound once for evaluation (`curvenet.open`).
+#[pyclass(unsendable, module = "curvenet._native")]
+struct Stage {
+    path: PathBuf,
+    evaluator: Evaluator,
+    /// The Python-visible path of each prim `evaluate` returns, in the evaluator's order.
+    prims: Vec<String>,
+}
+
+#[pymethods]
+impl Stage {
+    #[new]
+    fn new(py: Python<'_>, path: PathBuf) -> PyResult<Stage> {
+        let evaluator = Evaluator::open(&path).map_err(|e| eval_error(py, &e))?;
+        let scene = evaluator.scene();
+        let prims = evaluator
+            .deformed()
+            .iter()
+            .map(|d| match *d {
+                Deformed::Mesh(m) => scene.meshes[m].path.clone(),
+                Deformed::Curvenet(c) => scene.curvenets[c].path.clone(),
+            })
+            .collect();
+        Ok(Stage {
+            path,
+            evaluator,
+            prims,
+        })
+    }
+
+    /// `curvenet info --json` for this stage, as JSON text.
+    fn info_json(&self, py: Python<'_>) -> PyResult<String> {
+        let report = curvenet_cli::info_report(
+            &self.path,
+            self.evaluator.reader_ref(),
+            self.evaluator.scene(),
+        )
+        .map_err(|e| usd_error(py, &e))?;
+        json_text(&report)
+    }
+
+    /// The frames a bake without `frames` evaluates.
+    fn default_frames(&self, py: Python<'_>) -> PyResult<Vec<f64>> {
+        self.evaluator
+            .default_frames()
+            .map_err(|e| usd_error(py, &e))
+    }
+
+    /// Warnings gathered while binding (each a `file: prim: message` line).
+    fn warnings(&self) -> Vec<String> {
+        self.evaluator.warnings().to_vec()
+    }
+
+    /// Prim path → float32 (N, 3) points in the prim's local space at stage time `time`.
+    fn evaluate<'py>(&mut self, py: Python<'py>, time: f64) -> PyResult<Bound<'py, PyDict>> {
+        // Holds the GIL: the evaluator owns a stage, which is not `Send`.
+        let frame = self
+            .evaluator
+            .evaluate(time)
+            .map_err(|e| eval_error(py, &e))?;
+        let out = PyDict::new(py);
+        for ((_, points, _), path) in frame.prims.into_iter().zip(&self.prims) {
+            let n = points.len();
+            // The evaluator's buffer becomes the array's: `Vec3` is three packed f32, so the
+            // cast reinterprets the allocation and `from_vec` adopts it; no copy at all.
+            let flat: Vec<f32> = bytemuck::allocation::try_cast_vec(points)
+                .unwrap_or_else(|(_, v)| bytemuck::cast_slice(&v).to_vec());
+            let array = PyArray1::from_vec(py, flat).reshape([n, 3])?;
+            out.set_item(path, array)?;
+        }
+        Ok(out)
+    }
+}
+
+/// `curvenet bake`: returns the `--json` report as JSON text.
+#[pyfunction]
+#[pyo3(signature = (stage, out, frames=None, chunk=None, chunk_index=None, stitch=false))]
+fn bake(
+    py: Python<'_>,
+    stage: PathBuf,
+    out: PathBuf,
+    frames: Option<(f64, f64)>,
+    chunk: Option<usize>,
+    chunk_index: Option<usize>,
+    stitch: bool,
+) -> PyResult<String> {
+    let frames = match frames {
+        None => None,
+        Some((a, b)) => {
+            if let Some(problem) = curvenet_model::frame_range_problem(a, b) {
+                return Err(PyValueError::new_err(format!(
+                    "frames ({a}, {b}): {problem}"
+                )));
+            }
+            Some(curvenet_model::frames_between(a, b))
+        }
+    };
+    let chunking = match (chunk, chunk_index, stitch) {
+        (None, None, false) => None,
+        (None, _, _) => {
+            return Err(PyValueError::new_err(
+                "chunk_index and stitch need chunk (frames per clip)",
+            ))
+        }
+        (Some(_), Some(_), true) => {
+            return Err(PyValueError::new_err(
+                "chunk_index and stitch exclude each other",
+            ))
+        }
+        (Some(size), k, stitch) => Some(Chunking {
+            size,
+            part: match (k, stitch) {
+                (Some(k), _) => ChunkPart::One(k),
+                (None, true) => ChunkPart::Stitch,
+                (None, false) => ChunkPart::All,
+            },
+        }),
+    };
+    // Paths in, a report out: the bake opens its own stage on this thread, so the GIL can go.
+    // Ctrl-C is seen only when it returns: the bake API has no way to be cancelled yet.
+    let report = py.detach(|| bake_with(&stage, &out, frames, chunking, |_, _| {}));
+    let report = report.map_err(|e| eval_error(py, &e))?;
+    json_text(&report)
+}
+
+/// `curvenet check --json` as JSON text.
+#[pyfunction]
+fn check(py: Python<'_>, path: PathBuf) -> PyResult<String> {
+    let report = py.detach(|| curvenet_check::check(&path));
+    json_text(&report.map_err(|e| usd_error(py, &e))?)
+}
+
+/// `curvenet diff --json` as JSON text.
+#[pyfunction]
+fn diff(py: Python<'_>, old: PathBuf, new: PathBuf) -> PyResult<String> {
+    let changes = py.detach(|| curvenet_diff::diff(&old, &new));
+    json_text(&changes.map_err(|e| usd_error(py, &e))?)
+}
+
+/// The `curvenet` command line, in this process: `argv` as `sys.argv` (program name first).
+#[pyfunction]
+fn cli_main(py: Python<'_>, argv: Vec<OsString>) -> i32 {
+    py.detach(|| curvenet_cli::run(argv))
+}
+
+/// An editing session on one layer (`curvenet_session::Session`): every operation goes through
+/// `Session::apply`, as the CLI's verbs and the editor's do, so all three write the same bytes.
+#[pyclass(unsendable, module = "curvenet._native")]
+struct EditSession {
+    session: curvenet_session::Session,
+}
+
+#[pymethods]
+impl EditSession {
+    #[new]
+    #[pyo3(signature = (stage, layer=None))]
+    fn new(py: Python<'_>, stage: PathBuf, layer: Option<PathBuf>) -> PyResult<EditSession> {
+        let session = curvenet_session::Session::open(&stage, layer.as_deref())
+            .map_err(|e| edit_error(py, &e))?;
+        Ok(EditSession { session })
+    }
+
+    /// Applies one operation given as the editor's JSON (`{"op": "draw", "curvenet": ...}`,
+    /// `curvenet_editor::ops::Op`); returns the CLI's `--json` report of it as JSON text. A
+    /// refused operation changes nothing.
+    fn apply(&mut self, py: Python<'_>, op: &str) -> PyResult<String> {
+        let op: curvenet_editor::ops::Op =
+            serde_json::from_str(op).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        // Malformed arguments (a bad token, a non-finite position), refused before the session.
+        let op = op.to_session().map_err(|e| PyValueError::new_err(e.0))?;
+        let outcome = self.session.apply(&op).map_err(|e| edit_error(py, &e))?;
+        json_text(&outcome.to_json())
+    }
+
+    /// The edit layer's pending change as a text diff (what `--dry-run` prints).
+    fn pending_diff(&self, py: Python<'_>) -> PyResult<String> {
+        self.session.pending_diff().map_err(|e| edit_error(py, &e))
+    }
+
+    /// The edit layer's text as it would be saved.
+    fn layer_text(&self, py: Python<'_>) -> PyResult<String> {
+        self.session.layer_text().map_err(|e| edit_error(py, &e))
+    }
+
+    /// Saves atomically; returns the files written.
+    fn save(&mut self, py: Python<'_>) -> PyResult<Vec<PathBuf>> {
+        match self.session.save() {
+            Ok(written) => Ok(written),
+            Err(e) => Err(edit_error(py, &e)),
+        }
+    }
+
+    fn layer_path(&self) -> PathBuf {
+        self.session.layer_path().to_path_buf()
+    }
+
+    fn take_warnings(&mut self) -> Vec<String> {
+        self.session.take_warnings()
+    }
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Stage>()?;
+    m.add_class::<EditSession>()?;
+    m.add_function(wrap_pyfunction!(bake, m)?)?;
+    m.add_function(wrap_pyfunction!(check, m)?)?;
+    m.add_function(wrap_pyfunction!(diff, m)?)?;
+    m.add_function(wrap_pyfunction!(cli_main, m)?)?;
+    Ok(())
+}
