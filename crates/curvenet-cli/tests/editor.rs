@@ -31,19 +31,12 @@ fn agent() -> ureq::Agent {
 /// Runs `ops` through an in-process editor over `dir` and saves.
 fn edit_in_editor(dir: &Path, layer: &str, ops: &[Value]) {
     let (stage, layer) = (dir.join("shot.usda"), Some(dir.join(layer)));
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let server = Server::start(&Config {
-            stage,
-            layer,
-            port: 0,
-        })
-        .unwrap();
-        tx.send((server.port(), server.token().to_string()))
-            .unwrap();
-        server.run()
-    });
-    let (port, token) = rx.recv().unwrap();
+    let (port, token) = Server::spawn(Config {
+        stage,
+        layer,
+        port: 0,
+    })
+    .unwrap();
     let agent = agent();
     let post = |path: &str, body: &Value| {
         let mut r = agent

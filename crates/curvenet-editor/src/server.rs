@@ -108,6 +108,26 @@ impl Server {
         })
     }
 
+    /// Starts a server on a thread of its own, which then owns the session (openusd's stage is
+    /// not `Send`, so it must be opened where it is served), and returns its port and token once
+    /// it listens; for hosts that keep their own thread (tests, an embedding application).
+    pub fn spawn(config: crate::Config) -> Result<(u16, String), crate::StartError> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || match Server::start(&config) {
+            Ok(server) => {
+                let _ = tx.send(Ok((server.port, server.token.clone())));
+                server.run()
+            }
+            Err(e) => {
+                let _ = tx.send(Err(e));
+                Ok(())
+            }
+        });
+        rx.recv().map_err(|_| {
+            crate::StartError::Open("the editor's thread ended before it listened".into())
+        })?
+    }
+
     pub fn port(&self) -> u16 {
         self.port
     }

@@ -30,19 +30,12 @@ struct Running {
 
 /// Starts a server on its own thread (it owns the session there) on an ephemeral port.
 fn start(stage: PathBuf, layer: Option<PathBuf>) -> Running {
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let server = Server::start(&Config {
-            stage,
-            layer,
-            port: 0,
-        })
-        .unwrap();
-        tx.send((server.port(), server.token().to_string()))
-            .unwrap();
-        server.run()
-    });
-    let (port, token) = rx.recv().unwrap();
+    let (port, token) = Server::spawn(Config {
+        stage,
+        layer,
+        port: 0,
+    })
+    .unwrap();
     let agent: ureq::Agent = ureq::Agent::config_builder()
         .http_status_as_error(false)
         .build()
