@@ -1,9 +1,15 @@
 """Skinning benchmark: `curvenet bake` against usd-core's UsdSkel.BakeSkinning on the same stage.
 
-    tools/pyenv.sh bench/skinning.py [--points 50000] [--frames 100] [--influences 4] [--joints 32] [--profile]
+    tools/pyenv.sh bench/skinning.py [--points 50000] [--frames 100] [--influences 4] [--joints 32]
+                                     [--cases lbs,dq,blend] [--targets 20] [--profile]
 
 Generates a skinned tube (SkelRoot, Skeleton, SkelAnimation, Mesh with `--influences` weights per
-point) as .usdc in a temporary directory, then times, side by side on this machine:
+point) as .usdc in a temporary directory, one per case:
+  * lbs: linear blend skinning (UsdSkel's default);
+  * dq: the same tube with `primvars:skel:skinningMethod = "dualQuaternion"`;
+  * blend: linear blend skinning after `--targets` sparse blend shapes (each moves a band of a
+    tenth of the points), all animated every frame;
+then times, side by side on this machine:
   * usd-core: UsdSkel.BakeSkinning over the stage (skinning), then exporting the baked layer;
   * curvenet: `curvenet bake stage.usdc -o out.usdc` (release build), whose --json report splits
     open / evaluate (skinning) / write, and the in-process evaluator and kernel timings of
@@ -87,7 +93,29 @@ def add_profile_curvenet(stage, mesh, skel, step, joints, influences, length):
     nb.CreateJointWeightsPrimvar(False, influences).Set(jw)
 
 
-def build_stage(path, points, frames, influences, joints, profile=False):
+def add_blend_shapes(stage, mesh, anim, pts, targets, frames):
+    """`targets` sparse shapes, shape k pushing a band of a tenth of the points outwards; the
+    animation drives them all, each with its own phase."""
+    n = len(pts)
+    band = max(1, n // 10)
+    names = [f"shape{k}" for k in range(targets)]
+    paths = [mesh.GetPath().AppendChild(f"Shape{k}") for k in range(targets)]
+    for k, path in enumerate(paths):
+        start = (k * (n - band)) // max(targets - 1, 1)
+        chosen = range(start, start + band)
+        shape = UsdSkel.BlendShape.Define(stage, path)
+        shape.CreatePointIndicesAttr(list(chosen))
+        shape.CreateOffsetsAttr([Gf.Vec3f(0, pts[i][1], pts[i][2]) * 0.05 for i in chosen])
+    binding = UsdSkel.BindingAPI(mesh)
+    binding.CreateBlendShapesAttr(names)
+    binding.CreateBlendShapeTargetsRel().SetTargets(paths)
+    anim.CreateBlendShapesAttr(names)
+    weights = anim.CreateBlendShapeWeightsAttr()
+    for f in range(1, frames + 1):
+        weights.Set(Vt.FloatArray([0.5 + 0.5 * math.sin(0.2 * f + k) for k in range(targets)]), f)
+
+
+def build_stage(path, points, frames, influences, joints, profile=False, method=None, targets=0):
     stage = Usd.Stage.CreateNew(str(path))
     stage.SetStartTimeCode(1)
     stage.SetEndTimeCode(frames)
@@ -140,6 +168,10 @@ def build_stage(path, points, frames, influences, joints, profile=False):
     binding.CreateSkeletonRel().SetTargets([skel.GetPath()])
     binding.CreateJointIndicesPrimvar(False, influences).Set(ji)
     binding.CreateJointWeightsPrimvar(False, influences).Set(jw)
+    if method:
+        binding.CreateSkinningMethodAttr(method)
+    if targets:
+        add_blend_shapes(stage, mesh.GetPrim(), anim, pts, targets, frames)
     if profile:
         add_profile_curvenet(stage, mesh, skel, step, joints, influences, length)
     stage.GetRootLayer().Save()
@@ -164,39 +196,32 @@ def bench_curvenet(binary, src, out):
     return wall, json.loads(proc.stdout)
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--points", type=int, default=50000)
-    ap.add_argument("--frames", type=int, default=100)
-    ap.add_argument("--influences", type=int, default=4)
-    ap.add_argument("--joints", type=int, default=32)
-    ap.add_argument("--binary", default=str(REPO / "target" / "release" / "curvenet"))
-    ap.add_argument("--bench-evaluate", default=str(REPO / "target" / "release" / "examples" / "bench_evaluate"))
-    ap.add_argument("--repeat", type=int, default=3, help="runs of each side; the best is reported")
-    ap.add_argument("--profile", action="store_true", help="also bake with a profile curvenet on the skinning")
-    args = ap.parse_args()
-    if not Path(args.binary).exists():
-        sys.exit(f"no release binary at {args.binary}: cargo build --ignore-rust-version --release -p curvenet-cli")
-    with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
-        src = tmp / "bench.usdc"
-        n = build_stage(src, args.points, args.frames, args.influences, args.joints)
-        work = n * args.frames
-        pix = min((bench_usdcore(src, tmp / "pixar.usdc") for _ in range(args.repeat)), key=sum)
-        ours = min((bench_curvenet(args.binary, src, tmp / "ours.usdc") for _ in range(args.repeat)), key=lambda r: r[0])
-        profiled = None
-        if args.profile:
-            psrc = tmp / "bench_profile.usdc"
-            build_stage(psrc, args.points, args.frames, args.influences, args.joints, profile=True)
-            profiled = min((bench_curvenet(args.binary, psrc, tmp / "ours_profile.usdc") for _ in range(args.repeat)),
-                           key=lambda r: r[0])
-        inproc = None
-        if Path(args.bench_evaluate).exists():
-            out = subprocess.run([args.bench_evaluate, str(src), str(max(args.repeat, 3))], capture_output=True, text=True, check=True)
-            inproc = json.loads(out.stdout)
-    wall, report = ours
+CASES = {
+    "lbs": ("linear blend skinning", {}),
+    "dq": ("dual-quaternion skinning", {"method": "dualQuaternion"}),
+    "blend": ("sparse blend shapes, then linear blend skinning", {"targets": None}),
+}
+
+
+def run_case(case, args, tmp):
+    """Bakes one case's stage both ways; prints the comparison."""
+    title, opts = CASES[case]
+    opts = {k: (args.targets if k == "targets" else v) for k, v in opts.items()}
+    src = tmp / f"{case}.usdc"
+    n = build_stage(src, args.points, args.frames, args.influences, args.joints, **opts)
+    work = n * args.frames
+    pix = min((bench_usdcore(src, tmp / f"{case}_pixar.usdc") for _ in range(args.repeat)), key=sum)
+    wall, report = min((bench_curvenet(args.binary, src, tmp / f"{case}_ours.usdc") for _ in range(args.repeat)),
+                       key=lambda r: r[0])
+    inproc = None
+    if Path(args.bench_evaluate).exists():
+        out = subprocess.run([args.bench_evaluate, str(src), str(max(args.repeat, 3))], capture_output=True, text=True,
+                             check=True)
+        inproc = json.loads(out.stdout)
     s = report["seconds"]
-    print(f"stage: {n} points x {args.frames} frames, {args.influences} influences, {args.joints} joints ({os.cpu_count()} cores)")
+    shapes = f", {args.targets} sparse blend shapes" if opts.get("targets") else ""
+    print(f"[{case}] {title}: {n} points x {args.frames} frames, {args.influences} influences, "
+          f"{args.joints} joints{shapes} ({os.cpu_count()} cores)")
     print(f"{'':28}{'seconds':>10}{'M point-skins/s':>18}")
     print(f"{'usd-core BakeSkinning':28}{pix[0]:10.3f}{work / pix[0] / 1e6:18.1f}")
     print(f"{'usd-core export':28}{pix[1]:10.3f}")
@@ -207,19 +232,54 @@ def main():
     print(f"{'curvenet bake (process wall)':28}{wall:10.3f}")
     if inproc:
         print(f"{'curvenet evaluate, in-process':28}{inproc['evaluateSeconds']:10.3f}{work / inproc['evaluateSeconds'] / 1e6:18.1f}")
-        print(f"{'curvenet LBS kernel':28}{inproc['kernelSeconds']:10.3f}{work / inproc['kernelSeconds'] / 1e6:18.1f}")
+        print(f"{'curvenet skinning kernel':28}{inproc['kernelSeconds']:10.3f}{work / inproc['kernelSeconds'] / 1e6:18.1f}")
         print(f"in-process evaluate ratio (curvenet / usd-core BakeSkinning): {pix[0] / inproc['evaluateSeconds']:.1f}x")
     print(f"skinning throughput ratio (curvenet / usd-core): {pix[0] / s['evaluate']:.1f}x")
     print(f"whole bake ratio (usd-core bake+export / curvenet process): {sum(pix) / wall:.2f}x")
-    if profiled:
-        pwall, preport = profiled
-        ps = preport["seconds"]
-        extra = (ps["evaluate"] - s["evaluate"]) / args.frames
-        print(f"with a profile curvenet on the skinning (preceding rest pose):")
-        print(f"{'  open + bind':28}{ps['open']:10.3f}")
-        print(f"{'  evaluate (skin + profile)':28}{ps['evaluate']:10.3f}   {1e3 * extra:.2f} ms per frame over skinning alone")
-        print(f"{'  bake (process wall)':28}{pwall:10.3f}   {pwall / sum(pix):.2f}x the time of usd-core's "
-              "skinning-only bake + export")
+    return pix, wall, report
+
+
+def run_profile(args, tmp, pix, skin_report):
+    """The lbs tube again with a profile curvenet on the skinning; prints what it adds."""
+    psrc = tmp / "bench_profile.usdc"
+    build_stage(psrc, args.points, args.frames, args.influences, args.joints, profile=True)
+    pwall, preport = min((bench_curvenet(args.binary, psrc, tmp / "ours_profile.usdc") for _ in range(args.repeat)),
+                         key=lambda r: r[0])
+    ps, s = preport["seconds"], skin_report["seconds"]
+    extra = (ps["evaluate"] - s["evaluate"]) / args.frames
+    print(f"with a profile curvenet on the skinning (preceding rest pose):")
+    print(f"{'  open + bind':28}{ps['open']:10.3f}")
+    print(f"{'  evaluate (skin + profile)':28}{ps['evaluate']:10.3f}   {1e3 * extra:.2f} ms per frame over skinning alone")
+    print(f"{'  bake (process wall)':28}{pwall:10.3f}   {pwall / sum(pix):.2f}x the time of usd-core's "
+          "skinning-only bake + export")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--points", type=int, default=50000)
+    ap.add_argument("--frames", type=int, default=100)
+    ap.add_argument("--influences", type=int, default=4)
+    ap.add_argument("--joints", type=int, default=32)
+    ap.add_argument("--cases", default="lbs,dq,blend", help=f"comma-separated, of {', '.join(CASES)}")
+    ap.add_argument("--targets", type=int, default=20, help="blend shapes in the blend case")
+    ap.add_argument("--binary", default=str(REPO / "target" / "release" / "curvenet"))
+    ap.add_argument("--bench-evaluate", default=str(REPO / "target" / "release" / "examples" / "bench_evaluate"))
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each side; the best is reported")
+    ap.add_argument("--profile", action="store_true", help="also bake the lbs tube with a profile curvenet")
+    args = ap.parse_args()
+    if not Path(args.binary).exists():
+        sys.exit(f"no release binary at {args.binary}: cargo build --ignore-rust-version --release -p curvenet-cli")
+    cases = [c for c in args.cases.split(",") if c]
+    if unknown := [c for c in cases if c not in CASES]:
+        sys.exit(f"unknown case(s) {', '.join(unknown)}; choose from {', '.join(CASES)}")
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        for i, case in enumerate(cases):
+            if i:
+                print()
+            pix, _, report = run_case(case, args, tmp)
+            if case == "lbs" and args.profile:
+                run_profile(args, tmp, pix, report)
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ what the CLI verb of the same name does, and returns what its ``--json`` prints.
 from __future__ import annotations
 
 import json
+import math
 import os
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Iterable, Sequence
@@ -89,7 +90,7 @@ def bake(
     stage_path: str | os.PathLike[str],
     out: str | os.PathLike[str],
     frames: tuple[float, float] | None = None,
-    step: None = None,
+    step: float = 1.0,
     chunk: int | None = None,
     chunk_index: int | None = None,
     stitch: bool = False,
@@ -97,18 +98,17 @@ def bake(
     """``curvenet bake``: write ``out`` and return the ``--json`` report.
 
     ``frames`` is an inclusive (start, end), as ``--frames START:END`` (default: the stage's
-    range). ``step`` must be None: the library bakes whole frames only. ``chunk``,
+    range). ``step`` is ``--step``: time codes between samples (0.25 for four motion-blur
+    samples per time code). ``chunk``,
     ``chunk_index`` and ``stitch`` are ``--chunk``, ``--chunk-index`` and ``--stitch``.
     Releases the GIL. Ctrl-C takes effect when the bake returns (the library has no way to
     cancel one yet); the output is written atomically either way.
     """
-    if step is not None:
-        raise ValueError("step: the library bakes whole frames only; pass None")
     if frames is not None:
         start, end = frames
         frames = (float(start), float(end))
     return json.loads(
-        _native.bake(_path(stage_path), _path(out), frames, chunk, chunk_index, stitch)
+        _native.bake(_path(stage_path), _path(out), frames, float(step), chunk, chunk_index, stitch)
     )
 
 
@@ -166,17 +166,24 @@ class EditSession:
     """An editing session: a composed stage read, one layer written (``curvenet <verb> --layer``).
 
     ``layer`` defaults to the stage's root layer; a new layer is created and sublayered into the
-    root layer on :meth:`save`. Each method is the CLI verb of the same name with the same
-    arguments (positions world space, as sequences or numpy arrays) and returns its result
-    dict. A refused operation raises :class:`EditError` with the CLI's message and changes
-    nothing. Nothing is written before :meth:`save`. Use on the thread that made it.
+    root layer on :meth:`save`. ``anim_layer`` is where :meth:`adjust` keys animators'
+    adjustments (``curvenet adjust --anim-layer``); without one, :meth:`adjust` is refused. Each
+    method is the CLI verb of the same name with the same arguments (positions world space, as
+    sequences or numpy arrays) and returns its result dict. A refused operation raises
+    :class:`EditError` with the CLI's message and changes nothing. Nothing is written before
+    :meth:`save`. Use on the thread that made it.
     """
 
     def __init__(
-        self, stage: str | os.PathLike[str], layer: str | os.PathLike[str] | None = None
+        self,
+        stage: str | os.PathLike[str],
+        layer: str | os.PathLike[str] | None = None,
+        anim_layer: str | os.PathLike[str] | None = None,
     ) -> None:
         self._native = _native.EditSession(
-            _path(stage), None if layer is None else _path(layer)
+            _path(stage),
+            None if layer is None else _path(layer),
+            None if anim_layer is None else _path(anim_layer),
         )
 
     def _apply(self, op: str, curvenet: str, **args: Any) -> dict[str, Any]:
@@ -291,6 +298,31 @@ class EditSession:
         """Remove the curvenet's spec from the edit layer."""
         return self._apply("delete", curvenet)
 
+    def adjust(
+        self,
+        curvenet: str,
+        knot: int,
+        time: float,
+        translate: Iterable[float] | None = None,
+        rotate: Iterable[float] | None = None,
+        scale: Iterable[float] | None = None,
+    ) -> dict[str, Any]:
+        """Key the animator's adjustment of ``knot`` at ``time`` in the animation layer
+        (``curvenet adjust``): each given op gets a sample there. Values are in the knot's own
+        frame, as the evaluator applies them (its position on the deformed surface, turned with
+        the joints that carry it); ``rotate`` is XYZ Euler degrees. The knot's
+        ``CurvenetAdjustment`` is the one the stage has, else a new ``<Curvenet>Knot<K>Adjust``
+        beside the curvenet. Non-finite numbers raise ``ValueError``."""
+        values = {}
+        for name, v in (("translate", translate), ("rotate", rotate), ("scale", scale)):
+            if v is not None:
+                values[name] = _vec3(v, name)
+                if not all(math.isfinite(c) for c in values[name]):
+                    raise ValueError(f"{name}: expected three finite numbers")
+        if not math.isfinite(float(time)):
+            raise ValueError(f"time {time}: expected a finite time code")
+        return self._apply("adjust", curvenet, knot=int(knot), time=float(time), **values)
+
     def pending_diff(self) -> str:
         """The edit layer's pending change as a text diff (what ``--dry-run`` prints)."""
         return self._native.pending_diff()
@@ -304,11 +336,22 @@ class EditSession:
         """The layer this session writes."""
         return os.fspath(self._native.layer_path())
 
+    @property
+    def anim_layer(self) -> str | None:
+        """The animation layer :meth:`adjust` keys in, if the session has one."""
+        p = self._native.anim_layer_path()
+        return None if p is None else os.fspath(p)
+
+    def anim_layer_text(self) -> str | None:
+        """The animation layer's text as :meth:`save` would write it."""
+        return self._native.anim_layer_text()
+
     def take_warnings(self) -> list[str]:
         """Warnings gathered so far (``file: prim: message``), each once."""
         return self._native.take_warnings()
 
     def save(self) -> list[str]:
-        """Save atomically; returns the files written (the layer, and the root layer when a new
-        layer was sublayered into it)."""
+        """Save atomically; returns the files written: the layer (with an animation layer,
+        only if a rig operation was applied), the animation layer once something was keyed,
+        and the root layer when a new layer was sublayered into it."""
         return [os.fspath(p) for p in self._native.save()]

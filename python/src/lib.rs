@@ -9,7 +9,7 @@
 //! Calls that take only paths and open their own stage inside (`bake`, `check`, `diff`,
 //! `cli_main`) release it for their whole run: nothing of openusd's crosses a thread.
 
-use curvenet_eval::bake::{bake_with, ChunkPart, Chunking};
+use curvenet_eval::bake::{bake_with, ChunkPart, Chunking, Sampling};
 use curvenet_eval::{Deformed, EvalError, Evaluator, UsdError};
 use curvenet_session::EditError;
 use numpy::{PyArray1, PyArrayMethods};
@@ -117,6 +117,7 @@ impl Stage {
             .map(|d| match *d {
                 Deformed::Mesh(m) => scene.meshes[m].path.clone(),
                 Deformed::Curvenet(c) => scene.curvenets[c].path.clone(),
+                Deformed::PointBased(i) => scene.point_based[i].path.clone(),
             })
             .collect();
         Ok(Stage {
@@ -172,26 +173,29 @@ impl Stage {
 
 /// `curvenet bake`: returns the `--json` report as JSON text.
 #[pyfunction]
-#[pyo3(signature = (stage, out, frames=None, chunk=None, chunk_index=None, stitch=false))]
+#[pyo3(signature = (stage, out, frames=None, step=1.0, chunk=None, chunk_index=None, stitch=false))]
+#[allow(clippy::too_many_arguments)] // the CLI's flags, one for one
 fn bake(
     py: Python<'_>,
     stage: PathBuf,
     out: PathBuf,
     frames: Option<(f64, f64)>,
+    step: f64,
     chunk: Option<usize>,
     chunk_index: Option<usize>,
     stitch: bool,
 ) -> PyResult<String> {
-    let frames = match frames {
-        None => None,
-        Some((a, b)) => {
-            if let Some(problem) = curvenet_model::frame_range_problem(a, b) {
-                return Err(PyValueError::new_err(format!(
-                    "frames ({a}, {b}): {problem}"
-                )));
-            }
-            Some(curvenet_model::frames_between(a, b))
-        }
+    let (a, b) = frames.unwrap_or((0.0, 1.0));
+    if let Some(problem) = curvenet_model::sampling_problem(a, b, step) {
+        let what = match frames {
+            Some(_) => format!("frames ({a}, {b}), step {step}"),
+            None => format!("step {step}"),
+        };
+        return Err(PyValueError::new_err(format!("{what}: {problem}")));
+    }
+    let sampling = Sampling {
+        range: frames,
+        step,
     };
     let chunking = match (chunk, chunk_index, stitch) {
         (None, None, false) => None,
@@ -216,7 +220,7 @@ fn bake(
     };
     // Paths in, a report out: the bake opens its own stage on this thread, so the GIL can go.
     // Ctrl-C is seen only when it returns: the bake API has no way to be cancelled yet.
-    let report = py.detach(|| bake_with(&stage, &out, frames, chunking, |_, _| {}));
+    let report = py.detach(|| bake_with(&stage, &out, sampling, chunking, |_, _| {}));
     let report = report.map_err(|e| eval_error(py, &e))?;
     json_text(&report)
 }
@@ -251,10 +255,20 @@ struct EditSession {
 #[pymethods]
 impl EditSession {
     #[new]
-    #[pyo3(signature = (stage, layer=None))]
-    fn new(py: Python<'_>, stage: PathBuf, layer: Option<PathBuf>) -> PyResult<EditSession> {
-        let session = curvenet_session::Session::open(&stage, layer.as_deref())
+    #[pyo3(signature = (stage, layer=None, anim_layer=None))]
+    fn new(
+        py: Python<'_>,
+        stage: PathBuf,
+        layer: Option<PathBuf>,
+        anim_layer: Option<PathBuf>,
+    ) -> PyResult<EditSession> {
+        let mut session = curvenet_session::Session::open(&stage, layer.as_deref())
             .map_err(|e| edit_error(py, &e))?;
+        if let Some(anim) = anim_layer {
+            session = session
+                .with_anim_layer(&anim)
+                .map_err(|e| edit_error(py, &e))?;
+        }
         Ok(EditSession { session })
     }
 
@@ -290,6 +304,18 @@ impl EditSession {
 
     fn layer_path(&self) -> PathBuf {
         self.session.layer_path().to_path_buf()
+    }
+
+    /// The animation layer adjustments are keyed in, if the session has one.
+    fn anim_layer_path(&self) -> Option<PathBuf> {
+        self.session.anim_layer_path().map(Path::to_path_buf)
+    }
+
+    /// The animation layer's text as it would be saved (`None` without one).
+    fn anim_layer_text(&self, py: Python<'_>) -> PyResult<Option<String>> {
+        self.session
+            .anim_layer_text()
+            .map_err(|e| edit_error(py, &e))
     }
 
     fn take_warnings(&mut self) -> Vec<String> {

@@ -183,3 +183,56 @@ def test_merge_that_collapses_a_spline_is_refused(session):
     rig = tmp / "rig.usda"
     proc = cli.run("merge", shot, NET, "--knots", f"{idx[0]},{idx[3]}", "--layer", rig, check=False)
     assert proc.returncode == 1 and "collapse" in proc.stderr, proc.stderr
+
+
+@pytest.fixture
+def arm(tmp_path):
+    for p in cli.EXAMPLE_SHOT.parent.iterdir():
+        if p.is_file():
+            (tmp_path / p.name).write_bytes(p.read_bytes())
+    return tmp_path
+
+
+def test_set_authors_settings_as_the_schema_declares_them(arm):
+    shot, rig, net = arm / "shot.usda", arm / "rig.usda", "/Arm/ElbowNet"
+    opened = cli.open_fresh(shot)  # kept: a prim outlives no stage
+    splines = len(opened.GetPrimAtPath(net).GetAttribute("curvenet:splineIndices").Get()) // 4
+    scales = [1.0] * (splines - 1) + [0.5]
+    report = cli.run_json("set", shot, net, "curvenet:deformer=wire", "curvenet:order=2",
+                          "curvenet:envelope=0.25", f"curvenet:wire:splineScales={json.dumps(scales)}",
+                          "--layer", rig)
+    assert report["set"]["curvenet:deformer"] == "wire", report
+    stage = cli.open_fresh(shot)
+    prim = stage.GetPrimAtPath(net)
+    expect = {
+        "curvenet:deformer": ("wire", Sdf.ValueTypeNames.Token, Sdf.VariabilityUniform),
+        "curvenet:order": (2, Sdf.ValueTypeNames.Int, Sdf.VariabilityUniform),
+        "curvenet:envelope": (0.25, Sdf.ValueTypeNames.Float, Sdf.VariabilityVarying),
+        "curvenet:wire:splineScales": (scales, Sdf.ValueTypeNames.FloatArray, Sdf.VariabilityVarying),
+    }
+    spec = Sdf.Layer.FindOrOpen(str(rig))  # open_fresh reloaded it
+    for name, (value, type_name, variability) in expect.items():
+        attr = prim.GetAttribute(name)
+        got = attr.Get()
+        assert (list(got) if type_name == Sdf.ValueTypeNames.FloatArray else got) == value, name
+        prop = spec.GetPropertyAtPath(f"{net}.{name}")
+        assert prop.typeName == type_name and prop.variability == variability, name
+    # The deformer now reads the wire settings: the stage bakes.
+    cli.run("bake", shot, "-o", arm / "baked.usda", "--frames", "24:24")
+
+
+@pytest.mark.parametrize("value,needle", [
+    ("curvenet:wire:dropoffDistance=0", "curvenet:wire:dropoffDistance: is 0"),
+    ("curvenet:envelope=wire", "curvenet:envelope"),
+    ("curvenet:points=[1]", "not a curvenet setting"),
+    ("envelope", "expected NAME=VALUE"),
+])
+def test_set_refuses_what_a_reader_would_refuse(arm, value, needle):
+    shot, rig = arm / "shot.usda", arm / "rig.usda"
+    before = rig.read_bytes()
+    proc = cli.run("set", shot, "/Arm/ElbowNet", "curvenet:deformer=wire", value, "--layer", rig,
+                   check=False)
+    assert proc.returncode == 1, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], proc.stderr
+    assert rig.read_bytes() == before

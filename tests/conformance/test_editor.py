@@ -7,7 +7,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from pxr import Usd, UsdGeom
+from pxr import Gf, Sdf, Usd, UsdGeom
 
 from curvenet_cli import EXAMPLE_SHOT, REPO, binary, open_fresh
 
@@ -33,9 +33,11 @@ def arm(tmp_path):
 
 @pytest.fixture
 def editor(arm):
-    """`curvenet edit` on the copy; yields its URL (the first line it prints)."""
+    """`curvenet edit` on the copy (animator keys to anim.usda); yields its URL (the first line
+    it prints)."""
     proc = subprocess.Popen(
-        [str(binary()), "edit", "shot.usda", "--layer", "rig.usda", "--no-open", "--port", "0"],
+        [str(binary()), "edit", "shot.usda", "--layer", "rig.usda", "--anim-layer", "anim.usda",
+         "--no-open", "--port", "0"],
         cwd=arm, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL,
         text=True)
     try:
@@ -50,7 +52,8 @@ def page(editor):
     with sync_api.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
         page = browser.new_page(viewport={"width": 1200, "height": 800})
-        page.goto(editor)
+        # Generous: on a shared 2-core machine under load, SwiftShader can take a while.
+        page.goto(editor, timeout=90_000)
         page.wait_for_function("window.curvenetTest && window.curvenetTest.state().ready",
                                timeout=60_000)
         yield page
@@ -189,3 +192,187 @@ def test_drag_a_knot_to_slide_it_then_undo(page, arm):
     back = next(k for k in page.evaluate(f"curvenetTest.knots('{net}')")
                 if k["index"] == knot["index"])
     assert max(abs(a - b) for a, b in zip(back["world"], start)) < 1e-6
+
+
+def drag(page, a, b, shift=False):
+    """A left-button drag between two client positions."""
+    page.mouse.move(*a)
+    if shift:
+        page.keyboard.down("Shift")
+    page.mouse.down()
+    page.mouse.move(*b, steps=6)
+    page.mouse.up()
+    if shift:
+        page.keyboard.up("Shift")
+
+
+def screen_knots(page, net):
+    """Each knot of `net` with its client position."""
+    knots = page.evaluate(f"curvenetTest.knots('{net}')")
+    for k in knots:
+        k["xy"] = page.evaluate("([x, y, z]) => curvenetTest.project(x, y, z)", k["world"])
+    return knots
+
+
+def inside(knots, lo, hi):
+    return {k["index"] for k in knots
+            if lo[0] <= k["xy"][0] <= hi[0] and lo[1] <= k["xy"][1] <= hi[1]}
+
+
+def test_box_select_then_shift_box_adds_and_an_op_takes_them(page, arm):
+    net = "/Arm/ElbowNet"
+    knots = screen_knots(page, net)
+    # A box around the elbow ring's knots (they share the ring's x), a little larger than they are.
+    elbow = [k for k in knots if abs(k["world"][0] - 1.5417) < 0.01]
+    assert len(elbow) == 4, knots
+    xs, ys = [k["xy"][0] for k in elbow], [k["xy"][1] for k in elbow]
+    lo, hi = (min(xs) - 8, min(ys) - 8), (max(xs) + 8, max(ys) + 8)
+    boxed = inside(knots, lo, hi)
+    assert {k["index"] for k in elbow} <= boxed
+    drag(page, lo, hi)
+    assert {int(s.split("#")[1]) for s in state(page)["selected"]} == boxed, state(page)
+    shot(page, "box-selected")
+    # Shift+box around the shoulder end of the line adds to the selection.
+    end = min(knots, key=lambda k: k["world"][0])
+    x, y = end["xy"]
+    drag(page, (x - 8, y - 8), (x + 8, y + 8), shift=True)
+    chosen = boxed | inside(knots, (x - 8, y - 8), (x + 8, y + 8))
+    assert {int(s.split("#")[1]) for s in state(page)["selected"]} == chosen, state(page)
+    # The boxed knots are what an operation acts on.
+    page.click("#unbind")
+    page.wait_for_function("curvenetTest.state().dirty === true && !curvenetTest.state().busy")
+    history = page.evaluate("fetch('/api/status', {headers: {'X-Curvenet-Token': "
+                            "document.querySelector('meta[name=curvenet-token]').content}})"
+                            ".then(r => r.json())")["history"]
+    assert history[-1]["op"] == "unbind" and set(history[-1]["knots"]) == chosen, history
+    # A box over nothing (a corner of the viewport) clears the selection.
+    left, top = page.evaluate("(r => [r.left, r.top])(document.querySelector('#viewport canvas')"
+                              ".getBoundingClientRect())")
+    drag(page, (left + 5, top + 5), (left + 25, top + 25))
+    assert state(page)["selected"] == []
+
+
+def baked_frame(arm, shot_name, frame):
+    """`curvenet bake` of `shot_name` at `frame`: the arm mesh's points, by usd-core."""
+    out = arm / f"baked_{Path(shot_name).stem}.usda"
+    subprocess.run([str(binary()), "bake", str(arm / shot_name), "-o", str(out),
+                    "--frames", f"{frame}:{frame}"], check=True, capture_output=True)
+    stage = Usd.Stage.Open(str(out))
+    return list(UsdGeom.Mesh(stage.GetPrimAtPath("/Arm/Mesh")).GetPointsAttr().Get(frame))
+
+
+def worst(shown, baked):
+    assert len(shown) == 3 * len(baked)
+    return max(abs(shown[3 * i + k] - p[k]) for i, p in enumerate(baked) for k in range(3))
+
+
+def test_a_settings_change_is_previewed_saved_and_a_bad_value_refused(page, arm):
+    net = "/Arm/ElbowNet"
+    envelope = "#settings [data-property='curvenet:envelope']"
+    assert page.input_value(envelope) == "1"
+    assert "fallback" in page.get_attribute(envelope, "class")
+    page.evaluate("curvenetTest.showTime(24)")
+    page.fill(envelope, "0")
+    page.press(envelope, "Enter")
+    page.wait_for_function("curvenetTest.state().dirty === true && !curvenetTest.state().busy")
+    assert "fallback" not in (page.get_attribute(envelope, "class") or "")
+    shot(page, "settings")
+    # Envelope 0: the viewport shows skinning alone, as the shot with envelope 0 bakes.
+    shown = page.evaluate("curvenetTest.meshPoints('/Arm/Mesh')")
+    assert worst(shown, baked_frame(arm, "shot_skin.usda", 24)) < 1e-5
+    # A value the reader would refuse: the message, and nothing changes.
+    layer = (arm / "rig.usda").read_text()
+    reach = "#settings [data-property='curvenet:profile:dropoffDistance']"
+    page.fill(reach, "-1")
+    page.press(reach, "Enter")
+    page.wait_for_function("document.querySelector('#message').textContent.includes('must be at least 0')")
+    page.wait_for_function(f"document.querySelector(\"{reach}\").value === '0'")  # shown as it is
+    status = page.evaluate("fetch('/api/status', {headers: {'X-Curvenet-Token': "
+                           "document.querySelector('meta[name=curvenet-token]').content}})"
+                           ".then(r => r.json())")
+    assert [op["op"] for op in status["history"]] == ["set"], status
+    page.click("#save")
+    page.wait_for_function("curvenetTest.state().dirty === false && !curvenetTest.state().busy")
+    assert (arm / "rig.usda").read_text() != layer
+    stage = open_fresh(arm / "shot.usda")  # kept: a prim outlives no stage
+    prim = stage.GetPrimAtPath(net)
+    assert prim.GetAttribute("curvenet:envelope").Get() == 0.0
+    assert prim.GetAttribute("curvenet:profile:dropoffDistance").HasAuthoredValue() is False
+
+
+def test_pose_toggles_and_curvenet_visibility(page, arm):
+    page.evaluate("curvenetTest.showTime(24)")
+    page.wait_for_function("curvenetTest.state().shownTime === 24")
+    page.check("input[name=pose][value=skinning]")
+    page.wait_for_function("!curvenetTest.state().busy && curvenetTest.state().shownTime === 24")
+    page.wait_for_timeout(300)
+    shown = page.evaluate("curvenetTest.meshPoints('/Arm/Mesh')")
+    assert worst(shown, baked_frame(arm, "shot_skin.usda", 24)) < 1e-5
+    page.check("input[name=pose][value=both]")
+    page.wait_for_function("curvenetTest.ghostVisible('/Arm/Mesh')")
+    shown = page.evaluate("curvenetTest.meshPoints('/Arm/Mesh')")
+    assert worst(shown, baked_frame(arm, "shot.usda", 24)) < 1e-5
+    shot(page, "ghosted")
+    page.uncheck("#net-visibility input[data-net='/Arm/ElbowNet']")
+    assert page.evaluate("curvenetTest.knots('/Arm/ElbowNet')") == []
+    page.check("#net-visibility input[data-net='/Arm/ElbowNet']")
+    assert len(page.evaluate("curvenetTest.knots('/Arm/ElbowNet')")) > 0
+
+
+def test_key_an_adjustment_in_animator_mode_undo_redo_and_save(page, arm):
+    net = "/Arm/ElbowNet"
+    page.evaluate("curvenetTest.showTime(24)")
+    page.wait_for_function("curvenetTest.state().shownTime === 24")
+    page.check("input[name=tool][value=animate]")
+    # A knot on the side facing the camera: click it, and the gizmo sits on it.
+    knot = max(page.evaluate(f"curvenetTest.knots('{net}')"), key=lambda k: k["world"][2])
+    start = knot["world"]
+    click_world(page, start)
+    page.wait_for_function(f"curvenetTest.gizmo().attached && curvenetTest.gizmo().knot.index === {knot['index']}")
+    # Drag the gizmo's centre (it moves in the view plane) up and to the right, at frame 24.
+    sx, sy = page.evaluate("([x, y, z]) => curvenetTest.project(x, y, z)", start)
+    drag(page, (sx, sy), (sx + 40, sy - 30))
+    page.wait_for_function("curvenetTest.state().dirty === true && !curvenetTest.state().busy")
+    status = page.evaluate("fetch('/api/status', {headers: {'X-Curvenet-Token': "
+                           "document.querySelector('meta[name=curvenet-token]').content}})"
+                           ".then(r => r.json())")
+    assert [op["op"] for op in status["history"]] == ["adjust"], status
+    key = status["history"][0]
+    assert (key["knot"], key["time"]) == (knot["index"], 24), key
+    moved = next(k for k in page.evaluate(f"curvenetTest.knots('{net}')") if k["index"] == knot["index"])
+    delta = [m - s for m, s in zip(moved["world"], start)]
+    length = sum(d * d for d in delta) ** 0.5
+    assert length > 0.02, (start, moved)
+    # The gizmo followed the knot to where the frame now shows it.
+    assert page.evaluate("curvenetTest.gizmo().attached")
+    shot(page, "adjusted")
+    page.keyboard.press("Control+z")
+    page.wait_for_function("curvenetTest.state().dirty === false && !curvenetTest.state().busy")
+    back = next(k for k in page.evaluate(f"curvenetTest.knots('{net}')") if k["index"] == knot["index"])
+    assert max(abs(a - b) for a, b in zip(back["world"], start)) < 1e-6
+    page.keyboard.press("Control+Shift+z")
+    page.wait_for_function("curvenetTest.state().dirty === true && !curvenetTest.state().busy")
+    page.click("#save")
+    page.wait_for_function("curvenetTest.state().dirty === false && !curvenetTest.state().busy")
+    # usd-core: the key is in the animation layer, and only there.
+    layer = Sdf.Layer.OpenAsAnonymous(str(arm / "anim.usda"))
+    prim_path = f"/Arm/ElbowNetKnot{knot['index']}Adjust"
+    spec = layer.GetPrimAtPath(prim_path)
+    assert spec and spec.typeName == "CurvenetAdjustment", layer.ExportToString()
+    assert list(spec.relationships["curvenet:adjust:curvenet"].targetPathList.explicitItems) == [net]
+    assert spec.attributes["curvenet:adjust:knot"].default == knot["index"]
+    translate = layer.QueryTimeSample(f"{prim_path}.xformOp:translate", 24)
+    # In the knot's frame, which the bent elbow turns: another vector of the same length.
+    assert abs(sum(c * c for c in translate) ** 0.5 - length) < 1e-4, (translate, delta)
+    assert "ElbowNetKnot" not in (arm / "rig.usda").read_text()
+    stage = open_fresh(arm / "shot.usda")
+    xf = UsdGeom.Xformable(stage.GetPrimAtPath(prim_path))
+    assert xf.GetXformOpOrderAttr().Get() == ["xformOp:translate"]
+    assert (xf.GetLocalTransformation(24).ExtractTranslation() - Gf.Vec3d(*translate)).GetLength() < 1e-9
+    shot(page, "adjusted-saved")
+    # The profile frames overlay: two lines per side of every segment.
+    page.check("#show-frames")
+    page.wait_for_function("curvenetTest.frameLines() > 100")
+    shot(page, "profile-frames")
+    page.uncheck("#show-frames")
+    page.wait_for_function("curvenetTest.frameLines() === 0")

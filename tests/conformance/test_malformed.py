@@ -140,7 +140,6 @@ REFUSED = {
     "element_size_zero.usda": E("/Arm/Mesh.primvars:skel:jointIndices", "elementSize"),
     "element_size_negative.usda": E("/Arm/Mesh.primvars:skel:jointIndices", "elementSize", "-2"),
     "element_size_mismatch.usda": E("/Arm/Mesh.primvars:skel:jointWeights", "elementSize"),
-    "joint_weights_without_indices.usda": E("/Arm/Mesh.primvars:skel:jointIndices", "missing"),
     "influences_uniform_interpolation.usda": E("/Arm/Mesh.primvars:skel:jointIndices", "uniform"),
 
     # Face topology.
@@ -211,6 +210,11 @@ TOLERATED = {
     # 512 garbage bytes inside the raw points of the usdc: crate files have no checksum, usd-core
     # reads the same (finite) garbage, and so does the bake.
     "ok_corrupted_point_data.usdc": Tolerated((), False, "undetectable without a checksum"),
+    # Weights without indices: UsdSkel cannot skin the mesh and leaves it at rest; so does the
+    # bake, and says why (`curvenet check` reports it as not-skinned).
+    "joint_weights_without_indices.usda": Tolerated(
+        (("/Arm/Mesh", "not skinned", "primvars:skel:jointWeights but not primvars:skel:jointIndices"),),
+        False, "UsdSkel skips a prim it cannot skin"),
 }
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pxr import Gf, Usd, UsdSkel
+from pxr import Gf, Usd, UsdGeom, UsdSkel
 
 import curvenet  # after pxr: both in one process is part of what is tested
 import curvenet_cli as cli
@@ -85,8 +85,13 @@ def test_bake_returns_the_json_report(tmp_path):
         del report["seconds"], report["output"]
     assert ours == theirs
     assert (tmp_path / "a.usdc").read_bytes() == (tmp_path / "b.usdc").read_bytes()
+    # Motion-blur samples: the same layer as `--step`.
+    ours = curvenet.bake(ARM / "shot.usda", tmp_path / "c.usdc", frames=(1, 3), step=0.5)
+    cli.run("bake", ARM / "shot.usda", "-o", tmp_path / "d.usdc", "--frames", "1:3", "--step", "0.5")
+    assert ours["frames"] == 5
+    assert (tmp_path / "c.usdc").read_bytes() == (tmp_path / "d.usdc").read_bytes()
     with pytest.raises(ValueError):
-        curvenet.bake(ARM / "shot.usda", tmp_path / "c.usdc", step=0.5)
+        curvenet.bake(ARM / "shot.usda", tmp_path / "e.usdc", step=0)
 
 
 def test_chunked_bake(tmp_path):
@@ -197,6 +202,80 @@ def test_a_refused_edit_raises_the_cli_message_and_changes_nothing(tmp_path):
     assert proc.stderr.strip() == f"curvenet: error: {e.value}"
     assert e.value.prim == "/Arm/ElbowNet"
     assert session.layer_text() == before and session.pending_diff() == ""
+
+
+# Animator keys, as `curvenet adjust` arguments and as EditSession.adjust with the same ones.
+ADJUSTS = [
+    (["--knot", "13", "--time", "1", "--translate", "0,0,0"],
+     lambda s: s.adjust("/Arm/ElbowNet", 13, 1, translate=(0, 0, 0))),
+    (["--knot", "13", "--time", "24", "--translate", "0,0.12,0", "--rotate", "0,0,15"],
+     lambda s: s.adjust("/Arm/ElbowNet", 13, 24.0, translate=np.array([0, 0.12, 0]), rotate=[0, 0, 15])),
+    (["--knot", "0", "--time", "30", "--scale", "1,1.5,1"],
+     lambda s: s.adjust("/Arm/ElbowNet", 0, 30, scale=(1, 1.5, 1))),
+]
+
+
+def test_adjust_writes_the_animation_layer_the_cli_writes_and_the_bake_moves_the_knot(tmp_path):
+    a, b = copy_arm(tmp_path / "cli"), copy_arm(tmp_path / "py")
+    for args, _ in ADJUSTS:
+        cli.run("adjust", a, "/Arm/ElbowNet", *args, "--anim-layer", a.parent / "anim_shot.usda")
+    session = curvenet.EditSession(b, anim_layer=b.parent / "anim_shot.usda")
+    assert session.anim_layer == os.fspath(b.parent / "anim_shot.usda")
+    for _, call in ADJUSTS:
+        call(session)
+    assert "ElbowNetKnot13Adjust" in session.pending_diff()
+    assert sorted(Path(p).name for p in session.save()) == ["anim_shot.usda", "shot.usda"]
+    for p in sorted(a.parent.iterdir()):
+        assert p.read_bytes() == (b.parent / p.name).read_bytes(), p.name
+    # usd-core reads the layer: a CurvenetAdjustment per knot with the keys as time samples.
+    stage = cli.open_fresh(a)
+    adj = stage.GetPrimAtPath("/Arm/ElbowNetKnot13Adjust")
+    assert adj.GetTypeName() == "CurvenetAdjustment"
+    assert adj.GetRelationship("curvenet:adjust:curvenet").GetTargets() == ["/Arm/ElbowNet"]
+    assert adj.GetAttribute("curvenet:adjust:knot").Get() == 13
+    translate = adj.GetAttribute("xformOp:translate")
+    assert translate.GetTimeSamples() == [1.0, 24.0]
+    assert adj.GetAttribute("xformOp:rotateXYZ").Get(24) == Gf.Vec3f(0, 0, 15)
+    # Knot 0 already had an adjustment? No: shot.usda has none, so it got its own prim.
+    assert stage.GetPrimAtPath("/Arm/ElbowNetKnot0Adjust").GetAttribute("xformOp:scale").Get(30) == Gf.Vec3f(1, 1.5, 1)
+    # The bake: knot 13 (bound to the elbow alone) moves by the key turned by the elbow's
+    # skinning rotation (UsdSkel's), and not at all where the key is zero.
+    shots = {}
+    for name, shot in (("plain", ARM / "shot.usda"), ("keyed", a)):
+        out = tmp_path / f"{name}.usda"
+        cli.run("bake", shot, "-o", out, "--frames", "1:24")
+        shots[name] = cli.open_fresh(out)
+    points = {n: UsdGeom.Points(st.GetPrimAtPath("/Arm/ElbowNet")).GetPointsAttr() for n, st in shots.items()}
+    assert points["keyed"].Get(1)[13] == points["plain"].Get(1)[13]
+    query = UsdSkel.Cache().GetSkelQuery(UsdSkel.Skeleton(stage.GetPrimAtPath("/Arm/Skel")))
+    elbow = list(query.GetJointOrder()).index("shoulder/elbow")
+    turn = query.ComputeSkinningTransforms(24)[elbow]
+    want = turn.TransformDir(Gf.Vec3d(0, 0.12, 0))
+    got = Gf.Vec3d(points["keyed"].Get(24)[13] - points["plain"].Get(24)[13])
+    assert (got - want).GetLength() < 1e-5, (got, want)
+    assert abs(want[1] - 0.12) > 0.01, "the elbow is bent at 24: the key is turned"
+
+
+def test_a_refused_adjust_raises_the_cli_message_and_changes_nothing(tmp_path):
+    shot = copy_arm(tmp_path / "arm")
+    anim = shot.parent / "anim_shot.usda"
+    # Point 4 is a tangent handle, not a knot.
+    proc = cli.run("adjust", shot, "/Arm/ElbowNet", "--knot", "4", "--time", "1", "--translate", "0,0.1,0",
+                   "--anim-layer", anim, check=False)
+    assert proc.returncode == 1
+    session = curvenet.EditSession(shot, anim_layer=anim)
+    before = session.anim_layer_text()
+    with pytest.raises(curvenet.EditError) as e:
+        session.adjust("/Arm/ElbowNet", 4, 1, translate=(0, 0.1, 0))
+    assert proc.stderr.strip() == f"curvenet: error: {e.value}"
+    assert e.value.prim == "/Arm/ElbowNet" and "point 4 is not a knot" in str(e.value)
+    assert session.anim_layer_text() == before and session.pending_diff() == ""
+    # Without an animation layer: refused, naming how to give one.
+    with pytest.raises(curvenet.EditError, match="anim_layer="):
+        curvenet.EditSession(shot).adjust("/Arm/ElbowNet", 13, 1, translate=(0, 0.1, 0))
+    with pytest.raises(ValueError):
+        session.adjust("/Arm/ElbowNet", 13, 1, translate=(float("nan"), 0, 0))
+    assert not anim.exists()
 
 
 def test_console_script_runs_the_cli():

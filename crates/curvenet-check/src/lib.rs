@@ -78,6 +78,17 @@ pub fn check_with_overrides(
             message: e.message,
         })
         .collect();
+    findings.extend(scene.unskinned.iter().map(|u| {
+        finding(
+            &u.path,
+            Some(tokens::JOINT_INDICES),
+            "not-skinned",
+            format!(
+                "has joint influences but UsdSkel does not skin it: {}",
+                u.reason
+            ),
+        )
+    }));
     for m in &scene.meshes {
         if let Some(b) = &m.binding {
             findings.extend(weight_sums(&m.path, &b.influences, m.mesh.points.len()));
@@ -180,7 +191,8 @@ fn check_curvenet(
     let t = scene.time.start;
     let to_mesh =
         reader.local_to_world(mesh_path, t)?.inverse() * reader.local_to_world(&c.path, t)?;
-    let Ok(surface) = Surface::new(&mesh.mesh) else {
+    // The surface `curvenet draw` snaps knots to: the limit surface of a subdividing mesh.
+    let Ok((surface, _)) = curvenet_subdiv::authoring_surface(&mesh.subdiv_mesh()) else {
         out.push(finding(
             mesh_path,
             None,
@@ -213,6 +225,9 @@ fn check_curvenet(
             }
         }
     }
+    out.extend(bind_pose_off_surface(
+        reader, scene, c, mesh, &surface, tol,
+    )?);
     // Binding says nothing new about a curvenet with no splines or a collapsed one (those
     // findings already name the cause); any other finding may hide a bind failure too.
     let hopeless = out
@@ -222,6 +237,57 @@ fn check_curvenet(
         out.extend(profile_binds(c, mesh, to_mesh));
     }
     Ok(out)
+}
+
+/// Where UsdSkel's own skinning puts a bound curvenet's knots at the bind pose (every joint at
+/// its bind transform), against where the mesh is then: a geomBindTransform that does not place
+/// the curvenet relative to its skeleton as it was drawn moves (or mirrors) every knot, and a
+/// renderer running UsdSkel shows that.
+fn bind_pose_off_surface(
+    reader: &mut StageReader,
+    scene: &Scene,
+    c: &CurvenetPrim,
+    mesh: &MeshPrim,
+    surface: &Surface,
+    tol: f32,
+) -> Result<Option<Finding>, UsdError> {
+    let Some(b) = &c.binding else {
+        return Ok(None);
+    };
+    let t = scene.time.start;
+    let skel_to_world = reader.local_to_world(&scene.skeletons[b.skeleton].path, t)?;
+    let knot_to_world = skel_to_world * b.geom_bind;
+    let mesh_to_world = match &mesh.binding {
+        Some(m) => reader.local_to_world(&scene.skeletons[m.skeleton].path, t)? * m.geom_bind,
+        None => reader.local_to_world(&mesh.path, t)?,
+    };
+    let to_mesh = mesh_to_world.inverse() * knot_to_world;
+    let mut off = Vec::new();
+    for k in c.curvenet.knots() {
+        let p = to_mesh.transform_point3(c.curvenet.points[k as usize].as_dvec3());
+        if let Ok(hit) = surface.closest(p.as_vec3()) {
+            if hit.distance > tol {
+                off.push((k, hit.distance));
+            }
+        }
+    }
+    let Some(&(k, d)) = off.iter().max_by(|a, b| a.1.total_cmp(&b.1)) else {
+        return Ok(None);
+    };
+    Ok(Some(finding(
+        &c.path,
+        Some(tokens::GEOM_BIND_TRANSFORM),
+        "bind-pose-off-surface",
+        format!(
+            "at the bind pose UsdSkel skins {} of {} knots off {} (knot {k}: {d:.3e}, tolerance \
+             {tol:.3e}): the geomBindTransform does not place the curvenet relative to {} as \
+             drawn; `curvenet bind` authors the right one",
+            off.len(),
+            c.curvenet.knots().len(),
+            mesh.path,
+            scene.skeletons[b.skeleton].path
+        ),
+    )))
 }
 
 /// Binds the profile deformer as a bake would: a curvenet it cannot cut the mesh along is a

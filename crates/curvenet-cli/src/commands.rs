@@ -3,7 +3,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use curvenet_eval::bake::{bake_with, ChunkPart, Chunking};
+use curvenet_eval::bake::{bake_with, ChunkPart, Chunking, Sampling};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -17,6 +17,8 @@ Examples:
   curvenet create shot.usda /Arm/Net --mesh /Arm/Mesh --layer rig_arms.usda
   curvenet draw shot.usda /Arm/Net --from 0.6,0.25,0 --to 1.5,0.25,0 --layer rig_arms.usda
   curvenet bind shot.usda /Arm/Net --knots 0,1 --joint shoulder/elbow --layer rig_arms.usda
+  curvenet set shot.usda /Arm/Net curvenet:envelope=0.5 curvenet:deformer=wire --layer rig_arms.usda
+  curvenet adjust shot.usda /Arm/Net --knot 1 --time 24 --translate 0,0.1,0 --anim-layer anim.usda
   curvenet edit examples/arm/shot.usda --layer examples/arm/rig.usda   (the browser editor)
   curvenet refine examples/arm/shot_skin.usda --level 2 --mesh /Arm/Mesh -o arm_l2.usdc   (opensubdiv build)
 
@@ -35,7 +37,10 @@ enum Command {
     #[command(
         after_help = "The output sublayers the input by relative path and carries `over` specs with points and \
 extent (and per-point normals) at every frame; the meshes' skinning is switched off in it so nothing deforms twice. \
-The file appears only when complete.\n\nExample:\n  curvenet bake examples/arm/shot.usda -o out/arm_baked.usdc --frames 1:48"
+Rigidly bound prims get their transform (xformOp:transform) instead, as UsdSkel.BakeSkinning writes them. \
+Every time code of the range is sampled, whatever the stage's timeCodesPerSecond; --step 0.25 samples four times per \
+time code for motion blur. The file appears only when complete.\n\nExamples:\n  curvenet bake examples/arm/shot.usda -o \
+out/arm_baked.usdc --frames 1:48\n  curvenet bake shot.usda -o shot_mb.usdc --frames 1001:1100 --step 0.25"
     )]
     Bake {
         /// The stage to bake (.usda, .usdc, .usd or .usdz).
@@ -46,6 +51,11 @@ The file appears only when complete.\n\nExample:\n  curvenet bake examples/arm/s
         /// Inclusive frame range START:END (default: the stage's startTimeCode:endTimeCode).
         #[arg(long, value_name = "START:END")]
         frames: Option<String>,
+        /// Time codes between samples (default 1: every time code of the range, whatever the
+        /// stage's timeCodesPerSecond). 0.25 bakes four samples per time code, as renderers need
+        /// for motion blur; with --chunk, N counts samples.
+        #[arg(long, value_name = "S", default_value_t = 1.0)]
+        step: f64,
         /// Bake in value clips of N frames each (for render farms): NAME.chunkKKKK.EXT per chunk,
         /// NAME.manifest.usda, and the output itself stitching them with USD value clips.
         #[arg(long, value_name = "N")]
@@ -129,6 +139,10 @@ git config diff.curvenet.command 'curvenet diff'\n  echo 'rig*.usda diff=curvene
     /// Serve the interactive editor for a stage in the browser (local, token-protected).
     #[command(name = "edit", after_help = serve::HELP)]
     Serve(serve::EditArgs),
+    /// Key an animator's adjustment of a knot (translate, rotate, scale in the knot's frame) at
+    /// a time, in an animation layer.
+    #[command(after_help = adjust::HELP)]
+    Adjust(adjust::AdjustArgs),
     #[command(flatten)]
     Edit(edit::EditCommand),
 }
@@ -139,12 +153,19 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             stage,
             output,
             frames,
+            step,
             chunk,
             chunk_index,
             stitch,
             json,
         } => {
-            let frames = frames.as_deref().map(parse_frames).transpose()?;
+            let range = frames.as_deref().map(parse_frames).transpose()?;
+            if let Some(problem) = curvenet_model::sampling_problem(0.0, 1.0, step)
+                .or_else(|| range.and_then(|(a, b)| curvenet_model::sampling_problem(a, b, step)))
+            {
+                bail!("--step {step}: {problem}");
+            }
+            let sampling = Sampling { range, step };
             let chunking = chunk.map(|size| Chunking {
                 size,
                 part: match (chunk_index, stitch) {
@@ -153,7 +174,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
                     (None, false) => ChunkPart::All,
                 },
             });
-            run_bake(stage, output, frames, chunking, json)
+            run_bake(stage, output, sampling, chunking, json)
         }
         Command::Info { stage, json } => crate::commands::info::run(&stage, json),
         Command::Value {
@@ -211,11 +232,12 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             json,
         } => refine::run(&stage, level, &output, &meshes, json),
         Command::Serve(args) => serve::run(args),
+        Command::Adjust(args) => adjust::run(args),
         Command::Edit(cmd) => edit::run(cmd),
     }
 }
 
-fn parse_frames(s: &str) -> Result<Vec<f64>> {
+fn parse_frames(s: &str) -> Result<(f64, f64)> {
     let (a, b) = s
         .split_once(':')
         .with_context(|| format!("--frames {s}: expected START:END"))?;
@@ -231,13 +253,13 @@ fn parse_frames(s: &str) -> Result<Vec<f64>> {
     if let Some(problem) = curvenet_model::frame_range_problem(a, b) {
         bail!("--frames {s}: {problem}");
     }
-    Ok(curvenet_model::frames_between(a, b))
+    Ok((a, b))
 }
 
 fn run_bake(
     stage: PathBuf,
     output: PathBuf,
-    frames: Option<Vec<f64>>,
+    sampling: Sampling,
     chunking: Option<Chunking>,
     json: bool,
 ) -> Result<ExitCode> {
@@ -254,7 +276,7 @@ fn run_bake(
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let report = bake_with(&stage, &output, frames, chunking, |done, total| {
+    let report = bake_with(&stage, &output, sampling, chunking, |done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
     });
@@ -282,6 +304,7 @@ fn run_bake(
     Ok(ExitCode::SUCCESS)
 }
 
+mod adjust;
 mod edit;
 pub mod info;
 mod refine;

@@ -30,10 +30,23 @@ fn agent() -> ureq::Agent {
 
 /// Runs `ops` through an in-process editor over `dir` and saves.
 fn edit_in_editor(dir: &Path, layer: &str, ops: &[Value]) {
+    let requests: Vec<(&str, Value)> = ops.iter().map(|op| ("/api/op", op.clone())).collect();
+    edit_in_editor_with(dir, layer, None, &requests);
+}
+
+/// Posts each (path, body) to an in-process editor over `dir` (with `anim` as its animation
+/// layer), then saves; the answers.
+fn edit_in_editor_with(
+    dir: &Path,
+    layer: &str,
+    anim: Option<&str>,
+    requests: &[(&str, Value)],
+) -> Vec<Value> {
     let (stage, layer) = (dir.join("shot.usda"), Some(dir.join(layer)));
     let (port, token) = Server::spawn(Config {
         stage,
         layer,
+        anim_layer: anim.map(|a| dir.join(a)),
         port: 0,
     })
     .unwrap();
@@ -47,20 +60,27 @@ fn edit_in_editor(dir: &Path, layer: &str, ops: &[Value]) {
         let status = r.status().as_u16();
         let text = r.body_mut().read_to_string().unwrap();
         assert_eq!(status, 200, "{path} {body}: {text}");
+        serde_json::from_str::<Value>(&text).unwrap()
     };
-    for op in ops {
-        post("/api/op", op);
-    }
+    let answers = requests
+        .iter()
+        .map(|(path, body)| post(path, body))
+        .collect();
     post("/api/save", &json!({}));
+    answers
 }
 
 fn cli(dir: &Path, layer: &str, args: &[&str]) {
+    run_cli(dir, &[args, &["--layer", layer]].concat());
+}
+
+/// `curvenet VERB shot.usda REST...` in `dir`, which must succeed.
+fn run_cli(dir: &Path, args: &[&str]) {
     let (verb, rest) = args.split_first().unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_curvenet"))
         .current_dir(dir)
         .args([verb, &"shot.usda"])
         .args(rest)
-        .args(["--layer", layer])
         .output()
         .unwrap();
     assert!(
@@ -78,23 +98,86 @@ fn same_bytes(layer: &str, ops: &[(Value, &[&str])]) {
     for (_, args) in ops {
         cli(b.path(), layer, args);
     }
-    let names: Vec<PathBuf> = std::fs::read_dir(b.path())
+    assert!(b.path().join(layer).exists());
+    same_files(a.path(), b.path(), &format!("{ops:?}"));
+}
+
+/// Every file of `b` has the bytes it has in `a`.
+fn same_files(a: &Path, b: &Path, after: &str) {
+    let names: Vec<PathBuf> = std::fs::read_dir(b)
         .unwrap()
         .map(|e| e.unwrap().path())
         .collect();
-    assert!(b.path().join(layer).exists());
     for p in names {
         let name = p.file_name().unwrap();
-        let (x, y) = (
-            std::fs::read(a.path().join(name)),
-            std::fs::read(&p).unwrap(),
-        );
+        let (x, y) = (std::fs::read(a.join(name)), std::fs::read(&p).unwrap());
         assert_eq!(
             String::from_utf8_lossy(&x.unwrap()),
             String::from_utf8_lossy(&y),
-            "{name:?} differs after {ops:?}"
+            "{name:?} differs after {after}"
         );
     }
+}
+
+#[test]
+fn an_adjust_and_a_gizmo_drag_write_the_bytes_the_cli_writes() {
+    let (a, b) = (copy_arm(), copy_arm());
+    let rig = std::fs::read(a.path().join("rig.usda")).unwrap();
+    let anim = "anim_shot.usda";
+    // 30° about world z, as three.js sends a quaternion: [x, y, z, w].
+    let half = 15f64.to_radians();
+    let turn = json!([0.0, 0.0, half.sin(), half.cos()]);
+    let answers = edit_in_editor_with(
+        a.path(),
+        "rig.usda",
+        Some(anim),
+        &[
+            (
+                "/api/op",
+                json!({"op": "adjust", "curvenet": NET, "knot": 13, "time": 1, "translate": [0, 0, 0]}),
+            ),
+            (
+                "/api/op",
+                json!({"op": "adjust-drag", "curvenet": NET, "knot": 13, "time": 24, "by": [0.0, 0.08, 0.03], "turn": turn}),
+            ),
+            ("/api/undo", json!({})),
+            ("/api/redo", json!({})),
+        ],
+    );
+    // The drag was keyed in the knot's frame, which the bent elbow turns at frame 24.
+    let key = &answers[1]["result"];
+    let xyz = |v: &Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|c| c.as_f64().unwrap())
+            .collect()
+    };
+    let (translate, rotate) = (xyz(&key["translate"]), xyz(&key["rotate"]));
+    assert!((translate[1] - 0.08).abs() > 0.01, "{translate:?}");
+    assert_eq!(key["adjusted"], "/Arm/ElbowNetKnot13Adjust");
+    let history = &answers[3]["status"]["history"];
+    assert_eq!(
+        history[1]["op"], "adjust",
+        "a drag is recorded as its key: {history}"
+    );
+    let comma = |v: &[f64]| v.iter().map(f64::to_string).collect::<Vec<_>>().join(",");
+    let (t, r) = (comma(&translate), comma(&rotate));
+    for (time, values) in [
+        ("1", vec!["--translate", "0,0,0"]),
+        ("24", vec!["--translate", &t, "--rotate", &r]),
+    ] {
+        let knot = ["adjust", NET, "--knot", "13", "--time", time];
+        let anim_layer = ["--anim-layer", anim];
+        run_cli(b.path(), &[&knot[..], &values, &anim_layer].concat());
+    }
+    same_files(a.path(), b.path(), "adjust");
+    assert!(a.path().join(anim).exists());
+    assert_eq!(
+        std::fs::read(a.path().join("rig.usda")).unwrap(),
+        rig,
+        "the rig layer is not written"
+    );
 }
 
 const NET: &str = "/Arm/ElbowNet";
@@ -182,6 +265,16 @@ fn each_operation_writes_the_bytes_the_cli_writes() {
             json!({"op": "unbind", "curvenet": NET, "knots": [0, 1]}),
             &["unbind", NET, "--knots", "0,1"],
         ),
+        (
+            json!({"op": "set", "curvenet": NET, "values": {"curvenet:envelope": 0.5, "curvenet:order": 2, "curvenet:wire:splineScales": [1, 0.5]}}),
+            &[
+                "set",
+                NET,
+                "curvenet:wire:splineScales=[1,0.5]",
+                "curvenet:order=2",
+                "curvenet:envelope=0.5",
+            ],
+        ),
         (json!({"op": "delete", "curvenet": NET}), &["delete", NET]),
     ];
     for case in cases {
@@ -200,6 +293,15 @@ fn a_sequence_on_a_new_layer_writes_the_bytes_the_cli_writes() {
                 &["create", net, "--mesh", "/Arm/Mesh", "--deformer", "wire"],
             ),
             (
+                json!({"op": "set", "curvenet": net, "values": {"curvenet:wire:scale": 2, "curvenet:deformer": "wire"}}),
+                &[
+                    "set",
+                    net,
+                    "curvenet:wire:scale=2",
+                    "curvenet:deformer=wire",
+                ],
+            ),
+            (
                 json!({"op": "draw", "curvenet": net, "strokes": [[[0.6, 0.0, 0.25], [1.5, 0.0, 0.25]]]}),
                 &["draw", net, "--from", "0.6,0,0.25", "--to", "1.5,0,0.25"],
             ),
@@ -214,6 +316,31 @@ fn a_sequence_on_a_new_layer_writes_the_bytes_the_cli_writes() {
             (
                 json!({"op": "split", "curvenet": net, "spline": 1, "at": 0.25}),
                 &["split", net, "--spline", "1", "--at", "0.25"],
+            ),
+        ],
+    );
+}
+
+#[test]
+fn deleting_and_making_a_curvenet_again_writes_the_bytes_the_cli_writes() {
+    same_bytes(
+        "rig.usda",
+        &[
+            (json!({"op": "delete", "curvenet": NET}), &["delete", NET]),
+            (
+                json!({"op": "create", "curvenet": NET, "mesh": "/Arm/Mesh", "restPose": "preceding"}),
+                &[
+                    "create",
+                    NET,
+                    "--mesh",
+                    "/Arm/Mesh",
+                    "--rest-pose",
+                    "preceding",
+                ],
+            ),
+            (
+                json!({"op": "draw", "curvenet": NET, "strokes": [[[0.6, 0.0, 0.25], [1.5, 0.0, 0.25]]]}),
+                &["draw", NET, "--from", "0.6,0,0.25", "--to", "1.5,0,0.25"],
             ),
         ],
     );

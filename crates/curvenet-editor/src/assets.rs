@@ -17,8 +17,10 @@ macro_rules! files {
 
 files! {
     "app.js" => "text/javascript; charset=utf-8",
+    "animate.js" => "text/javascript; charset=utf-8",
     "viewport.js" => "text/javascript; charset=utf-8",
     "api.js" => "text/javascript; charset=utf-8",
+    "settings.js" => "text/javascript; charset=utf-8",
     "style.css" => "text/css; charset=utf-8",
     "vendor/three/three.module.js" => "text/javascript; charset=utf-8",
     "vendor/three/three.core.js" => "text/javascript; charset=utf-8",

@@ -4,7 +4,7 @@
 //! [`Editor::save`].
 
 use crate::ops::{self, Op, Refused};
-use crate::view::View;
+use crate::view::{Pose, View};
 use curvenet_session::Session;
 use serde_json::{json, Value};
 use std::hash::{Hash, Hasher};
@@ -32,19 +32,40 @@ fn fingerprint(path: &Path) -> Option<Fingerprint> {
     })
 }
 
+/// The layers an edit writes, as text: what undo must return to, byte for byte.
+#[derive(Clone, Debug, PartialEq)]
+struct Snapshot {
+    rig: String,
+    /// The animation layer, when the editor has one.
+    anim: Option<String>,
+}
+
+fn snapshot(session: &Session) -> Result<Snapshot, ApiError> {
+    Ok(Snapshot {
+        rig: session.layer_text()?,
+        anim: session.anim_layer_text()?,
+    })
+}
+
 pub struct Editor {
     stage: PathBuf,
     layer: Option<PathBuf>,
+    /// Where animator adjustments are keyed (`--anim-layer`); without one they are refused.
+    anim_layer: Option<PathBuf>,
     session: Session,
     view: View,
-    /// Every operation applied since open (or the last save); `ops[..cursor]` are in effect.
+    /// Every operation applied since open (saves included); `ops[..cursor]` are in effect.
     ops: Vec<Op>,
     cursor: usize,
-    /// The edit layer's text after `k` operations, for `k` in `0..=ops.len()`: what undo must
-    /// return to, byte for byte.
-    texts: Vec<String>,
+    /// The edited layers after `k` operations, for `k` in `0..=ops.len()`.
+    texts: Vec<Snapshot>,
     /// The files a save writes, as they were when read.
     watched: Vec<(PathBuf, Option<Fingerprint>)>,
+    /// The edited layers as they are on disk (as opened, then as last saved).
+    saved: Snapshot,
+    /// Once a save changed them, the files as the editor first read them (path, usda text):
+    /// undo rebuilds the session from there and replays the history, which outlives saves.
+    base: Vec<(PathBuf, String)>,
 }
 
 /// An API failure: an HTTP status and a one-line message.
@@ -82,29 +103,39 @@ impl From<curvenet_session::EditError> for ApiError {
 }
 
 impl Editor {
-    pub fn open(stage: &Path, layer: Option<&Path>) -> Result<Editor, ApiError> {
-        let session = open_session(stage, layer)?;
+    pub fn open(
+        stage: &Path,
+        layer: Option<&Path>,
+        anim_layer: Option<&Path>,
+    ) -> Result<Editor, ApiError> {
+        let session = open_session(stage, layer, anim_layer, &[])?;
         let view = View::open(stage, &session.pending_layers()?)?;
-        let text = session.layer_text()?;
+        let text = snapshot(&session)?;
         let mut editor = Editor {
             stage: stage.to_path_buf(),
             layer: layer.map(Path::to_path_buf),
+            anim_layer: anim_layer.map(Path::to_path_buf),
             session,
             view,
             ops: Vec::new(),
             cursor: 0,
+            saved: text.clone(),
             texts: vec![text],
             watched: Vec::new(),
+            base: Vec::new(),
         };
         editor.watch();
         Ok(editor)
     }
 
-    /// Fingerprints the edit layer and the stage's root layer (which a save may sublayer into).
+    /// Fingerprints the edit layer, the animation layer and the stage's root layer (which a
+    /// save may sublayer into).
     fn watch(&mut self) {
         let layer = self.session.layer_path().to_path_buf();
+        let anim = self.session.anim_layer_path().map(Path::to_path_buf);
         self.watched = [layer, self.stage.clone()]
             .into_iter()
+            .chain(anim)
             .map(|p| {
                 let f = fingerprint(&p);
                 (p, f)
@@ -121,7 +152,7 @@ impl Editor {
     }
 
     fn dirty(&self) -> bool {
-        self.cursor > 0 && self.texts[self.cursor] != self.texts[0]
+        self.texts[self.cursor] != self.saved
     }
 
     /// Where the editing stands, sent with every answer so the page never guesses.
@@ -129,6 +160,9 @@ impl Editor {
         json!({
             "stage": self.stage.display().to_string(),
             "layer": self.layer_path().display().to_string(),
+            // As the user would type it: relative to where the editor runs, when under it.
+            "layerShown": shown(self.layer_path()),
+            "animLayer": self.session.anim_layer_path().map(|p| p.display().to_string()),
             "dirty": self.dirty(),
             "canUndo": self.cursor > 0,
             "canRedo": self.cursor < self.ops.len(),
@@ -151,29 +185,52 @@ impl Editor {
         Ok(())
     }
 
-    pub fn scene(&mut self) -> Result<Value, ApiError> {
+    /// The scene; without the meshes' topology and rest points unless `meshes` (no edit
+    /// changes them, and at 50k points they are most of the answer).
+    pub fn scene(&mut self, meshes: bool) -> Result<Value, ApiError> {
         let session = &self.session;
         let mut scene = self
             .view
-            .scene_json(&|p| session.edited().contains_key(p))?;
+            .scene_json(meshes, &|p| session.edited().contains_key(p))?;
         scene["status"] = self.status();
         scene["warnings"] = json!(self.view.warnings());
         Ok(scene)
     }
 
-    pub fn frame(&mut self, time: f64) -> Result<Rc<Vec<u8>>, ApiError> {
+    /// The profile deformer's frames of `curvenet` at `time` ([`View::profile_frames`]).
+    pub fn profile_frames(&mut self, curvenet: &str, time: f64) -> Result<Value, ApiError> {
         if !time.is_finite() {
             return Err(ApiError::new(400, "t: expected a finite time code"));
         }
-        Ok(self.view.frame(time)?)
+        let frames = self
+            .view
+            .profile_frames(curvenet, time)
+            .map_err(|e| ApiError::new(422, e))?;
+        frames.ok_or_else(|| {
+            let why = match self.view.eval_error() {
+                Some(e) => e.message.clone(),
+                None => "not a curvenet with a bound profile deformer".to_string(),
+            };
+            ApiError::new(404, format!("{curvenet}: {why}"))
+        })
+    }
+
+    pub fn frame(&mut self, time: f64, pose: Pose) -> Result<Rc<Vec<u8>>, ApiError> {
+        if !time.is_finite() {
+            return Err(ApiError::new(400, "t: expected a finite time code"));
+        }
+        Ok(self.view.frame(time, pose)?)
     }
 
     pub fn apply(&mut self, op: Op) -> Result<Value, ApiError> {
+        // A gizmo drag is recorded as the key it makes, so undo and redo replay it exactly.
+        let view = &mut self.view;
+        let op = op.drag_to_adjust(|c, k, t| view.knot_frame(c, k, t))?;
         let result = ops::apply(&mut self.session, &op)?;
         self.ops.truncate(self.cursor);
         self.texts.truncate(self.cursor + 1);
         self.ops.push(op);
-        self.texts.push(self.session.layer_text()?);
+        self.texts.push(snapshot(&self.session)?);
         self.cursor += 1;
         self.refresh()?;
         Ok(result)
@@ -183,11 +240,11 @@ impl Editor {
         if self.cursor == 0 {
             return Err(ApiError::new(409, "nothing to undo"));
         }
-        let mut session = open_session(&self.stage, self.layer.as_deref())?;
+        let mut session = self.reopen()?;
         for op in &self.ops[..self.cursor - 1] {
             ops::apply(&mut session, op)?;
         }
-        if session.layer_text()? != self.texts[self.cursor - 1] {
+        if snapshot(&session)? != self.texts[self.cursor - 1] {
             // Replay is deterministic; a difference means the files changed under us.
             return Err(ApiError::new(
                 409,
@@ -208,7 +265,7 @@ impl Editor {
         };
         ops::apply(&mut self.session, &op)?;
         self.cursor += 1;
-        if self.session.layer_text()? != self.texts[self.cursor] {
+        if snapshot(&self.session)? != self.texts[self.cursor] {
             return Err(ApiError::new(
                 500,
                 "redo did not reproduce the edit (a bug: please report)",
@@ -217,7 +274,7 @@ impl Editor {
         self.refresh()
     }
 
-    /// The pending edit as `curvenet diff` reports it: the layer as opened against the layer now.
+    /// The pending edit as `curvenet diff` reports it: the layer on disk against the layer now.
     pub fn diff(&self) -> Result<Value, ApiError> {
         let dir = tempfile::tempdir().map_err(|e| ApiError::new(500, e))?;
         let (old, new) = (
@@ -226,13 +283,13 @@ impl Editor {
         );
         let write = |p: &Path, t: &str| std::fs::write(p, t).map_err(|e| ApiError::new(500, e));
         // A layer new to this session starts empty: diff against an empty layer.
-        let opened = if self.texts[0].trim().is_empty() {
+        let opened = if self.saved.rig.trim().is_empty() {
             "#usda 1.0\n"
         } else {
-            &self.texts[0]
+            &self.saved.rig
         };
         write(&old, opened)?;
-        write(&new, &self.texts[self.cursor])?;
+        write(&new, &self.texts[self.cursor].rig)?;
         let changes = curvenet_diff::diff(&old, &new)?;
         let text = self.session.pending_diff()?;
         Ok(json!({"changes": changes, "text": text}))
@@ -245,8 +302,9 @@ impl Editor {
         Ok(json!({"report": report, "lines": report.lines(), "pendingEdits": self.dirty()}))
     }
 
-    /// Saves the edit layer atomically unless a file it writes changed on disk since it was read;
-    /// then starts over from what was saved (a new baseline: the history is cleared).
+    /// Saves the edit layer atomically unless a file it writes changed on disk since it was read.
+    /// What was saved is the new baseline for `dirty` and the diff; the history stays, so undo
+    /// can still go back past the save (and a second save writes the earlier state).
     pub fn save(&mut self) -> Result<Value, ApiError> {
         for (path, was) in &self.watched {
             if fingerprint(path) != *was {
@@ -259,18 +317,75 @@ impl Editor {
                 ));
             }
         }
+        if self.base.is_empty() {
+            self.base = self.files_as_opened()?;
+        }
         let written = self.session.save()?;
-        let session = open_session(&self.stage, self.layer.as_deref())?;
-        self.view = View::open(&self.stage, &session.pending_layers()?)?;
-        self.texts = vec![session.layer_text()?];
-        self.session = session;
-        self.ops.clear();
-        self.cursor = 0;
+        self.saved = self.texts[self.cursor].clone();
+        self.session
+            .rebase(&self.saved.rig, self.saved.anim.as_deref());
         self.watch();
         Ok(json!({"written": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>()}))
     }
 }
 
-fn open_session(stage: &Path, layer: Option<&Path>) -> Result<Session, Refused> {
-    Ok(Session::open(stage, layer)?)
+impl Editor {
+    /// A new session on the files as [`Editor::open`] read them (from [`Editor::files_as_opened`]
+    /// once a save changed them), with what is on disk now as its baseline.
+    fn reopen(&self) -> Result<Session, Refused> {
+        let (stage, layer, anim) = (
+            &self.stage,
+            self.layer.as_deref(),
+            self.anim_layer.as_deref(),
+        );
+        let mut session = open_session(stage, layer, anim, &self.base)?;
+        if !self.base.is_empty() {
+            session.rebase(&self.saved.rig, self.saved.anim.as_deref());
+        }
+        Ok(session)
+    }
+
+    /// The files a save may write, as the editor first read them: the edited layers' texts at
+    /// open, and the stage's root layer (a save may sublayer a new layer into it).
+    fn files_as_opened(&self) -> Result<Vec<(PathBuf, String)>, ApiError> {
+        let first = &self.texts[0];
+        let mut files = vec![(self.session.layer_path().to_path_buf(), first.rig.clone())];
+        if let (Some(p), Some(text)) = (self.session.anim_layer_path(), &first.anim) {
+            files.push((p.to_path_buf(), text.clone()));
+        }
+        let same = |a: &Path, b: &Path| {
+            std::fs::canonicalize(a)
+                .ok()
+                .is_some_and(|a| std::fs::canonicalize(b).is_ok_and(|b| a == b))
+        };
+        if !files.iter().any(|(p, _)| same(p, &self.stage)) {
+            let root = curvenet_usd::rig::RigLayer::open_or_create(&self.stage)?.to_text()?;
+            files.push((self.stage.clone(), root));
+        }
+        Ok(files)
+    }
+}
+
+/// `path` relative to the working directory when it lies under it, else as it is.
+fn shown(path: &Path) -> String {
+    let cwd = std::env::current_dir()
+        .ok()
+        .and_then(|d| std::fs::canonicalize(d).ok());
+    cwd.and_then(|d| path.strip_prefix(d).ok().map(Path::to_path_buf))
+        .unwrap_or_else(|| path.to_path_buf())
+        .display()
+        .to_string()
+}
+
+fn open_session(
+    stage: &Path,
+    layer: Option<&Path>,
+    anim_layer: Option<&Path>,
+    overrides: &[(PathBuf, String)],
+) -> Result<Session, Refused> {
+    let session = Session::open_with_overrides(stage, layer, overrides)?;
+    Ok(match anim_layer {
+        Some(a) => session.with_anim_layer(a)?,
+        None => session,
+    })
 }

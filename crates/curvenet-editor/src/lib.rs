@@ -9,9 +9,10 @@
 //!
 //! | call | what |
 //! |---|---|
-//! | `GET /api/scene` | meshes (topology, rest points), curvenets (with this session's edits; `error`: the bind error blaming one), skeletons, frame range |
-//! | `GET /api/frame?t=T` | points evaluated at `T` on the pending state (nothing saved), binary (layout in [`view`]), cached until the next edit |
-//! | `POST /api/op` | one operation ([`ops::Op`]), as the CLI verb of the same name; 422 with its one-line message when refused; the deformers then re-bind (a bind error is in the answer's `status`, and the edit stays) |
+//! | `GET /api/scene` | meshes (topology, rest points; left out with `?meshes=0`), curvenets (with this session's edits; `error`: the bind error blaming one), skeletons, frame range |
+//! | `GET /api/frame?t=T` | points evaluated at `T` on the pending state (nothing saved), binary (layout in [`view`]), cached until the next edit; `&pose=skinning`: skinning alone, before the curvenets |
+//! | `GET /api/profile-frames?t=T&curvenet=P` | the profile deformer's per-side frames at the samples of curvenet `P` at `T`, world space (404: it has no bound profile deformer) |
+//! | `POST /api/op` | one operation ([`ops::Op`]), as the CLI verb of the same name; 422 with its one-line message when refused; the deformers then re-bind (a bind error is in the answer's `status`, and the edit stays). `adjust-drag` (the animator's gizmo: a world-space drag at a time) is converted into the `adjust` it keys, in the knot's frame on the pending state, and recorded as that |
 //! | `POST /api/undo`, `POST /api/redo` | step through the history; undo returns to the byte-identical layer text |
 //! | `GET /api/diff` | the pending edit as `curvenet diff` changes, and the layer's text diff |
 //! | `GET /api/check` | `curvenet check` findings for the stage as saving would leave it |
@@ -37,6 +38,9 @@ pub struct Config {
     pub stage: PathBuf,
     /// The layer edits go to (default: the stage's root layer), as the CLI's `--layer`.
     pub layer: Option<PathBuf>,
+    /// The layer animator adjustments are keyed in (`--anim-layer`); without one the animator
+    /// mode is off and an adjust is refused.
+    pub anim_layer: Option<PathBuf>,
     /// 0 picks a free port.
     pub port: u16,
 }

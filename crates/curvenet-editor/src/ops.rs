@@ -4,9 +4,11 @@
 //! world space, as the CLI's flags are.
 
 use curvenet_author::{HandleSizing, Options, SnapTolerance};
+use curvenet_eval::KnotFrame;
 use curvenet_model::Basis;
 use curvenet_session::{self as session, EditError, Session, SplitPoint};
-use glam::Vec3;
+use curvenet_usd::settings;
+use glam::{DQuat, DVec3, Vec3};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -80,6 +82,37 @@ pub enum Op {
         #[serde(default)]
         joints: Vec<String>,
     },
+    /// `{"curvenet:envelope": 0.5, "curvenet:deformer": "wire"}`: what `curvenet set` takes as
+    /// NAME=VALUE, with JSON values.
+    Set {
+        curvenet: String,
+        values: serde_json::Map<String, Value>,
+    },
+    /// Keys the knot's adjustment at `time` (`curvenet adjust`): values in the knot's frame,
+    /// `rotate` in XYZ Euler degrees.
+    Adjust {
+        curvenet: String,
+        knot: u32,
+        time: f64,
+        #[serde(default)]
+        translate: Option<[f64; 3]>,
+        #[serde(default)]
+        rotate: Option<[f64; 3]>,
+        #[serde(default)]
+        scale: Option<[f64; 3]>,
+    },
+    /// The animator's gizmo: the knot dragged at `time` in world space, `by` an offset and
+    /// `turn` a rotation about the knot (quaternion `[x, y, z, w]`, three.js's order). The editor
+    /// turns it into the `adjust` that keys it ([`Op::drag_to_adjust`]) and records that.
+    AdjustDrag {
+        curvenet: String,
+        knot: u32,
+        time: f64,
+        #[serde(default)]
+        by: Option<[f64; 3]>,
+        #[serde(default)]
+        turn: Option<[f64; 4]>,
+    },
 }
 
 /// The CLI's `--merge`, `--sizing` and `--tolerance`, with the same defaults.
@@ -127,8 +160,60 @@ impl Op {
             | Op::Slide { curvenet, .. }
             | Op::Mirror { curvenet, .. }
             | Op::Bind { curvenet, .. }
-            | Op::Unbind { curvenet, .. } => curvenet,
+            | Op::Unbind { curvenet, .. }
+            | Op::Set { curvenet, .. }
+            | Op::Adjust { curvenet, .. }
+            | Op::AdjustDrag { curvenet, .. } => curvenet,
         }
+    }
+}
+
+impl Op {
+    /// An `adjust-drag` as the `adjust` that keys it, converted with the knot's `frame` at the
+    /// drag's time: the knot then moves by `by` and turns by `turn` from where it was shown.
+    /// Other operations come back as they are.
+    pub fn drag_to_adjust(
+        &self,
+        frame: impl FnOnce(&str, u32, f64) -> Result<KnotFrame, String>,
+    ) -> Result<Op, Refused> {
+        let Op::AdjustDrag {
+            curvenet,
+            knot,
+            time,
+            by,
+            turn,
+        } = self
+        else {
+            return Ok(self.clone());
+        };
+        let by = match by {
+            Some(v) if v.iter().all(|c| c.is_finite()) => Some(DVec3::from(*v)),
+            Some(_) => return Err(Refused("by: expected three finite numbers".into())),
+            None => None,
+        };
+        let turn = match turn {
+            Some(q) => {
+                let q = DQuat::from_array(*q);
+                if !q.is_finite() || (q.length() - 1.0).abs() > 1e-3 {
+                    return Err(Refused(
+                        "turn: expected a unit quaternion [x, y, z, w]".into(),
+                    ));
+                }
+                Some(q.normalize())
+            }
+            None => None,
+        };
+        let key = frame(curvenet, *knot, *time)
+            .map_err(Refused)?
+            .drag_key(by, turn);
+        Ok(Op::Adjust {
+            curvenet: curvenet.clone(),
+            knot: *knot,
+            time: *time,
+            translate: key.translate.map(|v| v.to_array()),
+            rotate: key.rotate.map(|v| v.to_array()),
+            scale: None,
+        })
     }
 }
 
@@ -246,6 +331,39 @@ impl Op {
                 knots: knots.clone(),
                 joints: joints.clone(),
             },
+            Op::Set { values, .. } => session::Op::Set {
+                curvenet,
+                values: values
+                    .iter()
+                    .map(|(name, v)| {
+                        let p = settings::param_named(name)
+                            .ok_or_else(|| Refused(format!("{name}: not a curvenet setting")))?;
+                        let v =
+                            settings::parse(p, v).map_err(|e| Refused(format!("{name}: {e}")))?;
+                        Ok((p, v))
+                    })
+                    .collect::<Result<_, Refused>>()?,
+            },
+            Op::Adjust {
+                knot,
+                time,
+                translate,
+                rotate,
+                scale,
+                ..
+            } => session::Op::Adjust {
+                curvenet,
+                knot: *knot,
+                time: *time,
+                translate: translate.map(DVec3::from),
+                rotate: rotate.map(DVec3::from),
+                scale: scale.map(DVec3::from),
+            },
+            Op::AdjustDrag { .. } => {
+                return Err(Refused(
+                    "adjust-drag: a world-space drag is converted by the editor; send adjust with values in the knot's frame".into(),
+                ))
+            }
         })
     }
 }

@@ -12,8 +12,9 @@
 use crate::assets;
 use crate::editor::{ApiError, Editor};
 use crate::ops::Op;
+use crate::view::Pose;
 use serde_json::{json, Value};
-use std::io::Read;
+use std::io::{Read, Write};
 use tiny_http::{Header, Method, Request, Response};
 
 /// Request bodies larger than this are refused (413) unread.
@@ -60,7 +61,10 @@ fn with_headers(mut r: Reply, headers: &[(&str, &str)]) -> Reply {
 
 fn reply(status: u16, content_type: &str, body: Vec<u8>) -> Reply {
     with_headers(
-        Response::from_data(body).with_status_code(status),
+        // A frame has a known length: send it whole (Content-Length), not in chunks.
+        Response::from_data(body)
+            .with_status_code(status)
+            .with_chunked_threshold(usize::MAX),
         &[
             ("Content-Type", content_type),
             ("Cache-Control", "no-store"),
@@ -79,6 +83,29 @@ fn error_reply(e: &ApiError) -> Reply {
     json_reply(e.status, &json!({"error": e.message}))
 }
 
+/// `%2F` and the like back to their bytes (a query value as `encodeURIComponent` spells it).
+fn percent_decoded(s: &str) -> String {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = b
+            .get(i + 1..i + 3)
+            .and_then(|h| std::str::from_utf8(h).ok());
+        match (b[i], hex.and_then(|h| u8::from_str_radix(h, 16).ok())) {
+            (b'%', Some(byte)) => {
+                out.push(byte);
+                i += 3;
+            }
+            (c, _) => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
 fn query<'a>(url: &'a str, key: &str) -> Option<&'a str> {
     let (_, q) = url.split_once('?')?;
     q.split('&').find_map(|kv| match kv.split_once('=') {
@@ -90,8 +117,12 @@ fn query<'a>(url: &'a str, key: &str) -> Option<&'a str> {
 impl Server {
     /// Opens the editing session and binds `127.0.0.1:port` (0: any free port).
     pub fn start(config: &crate::Config) -> Result<Server, crate::StartError> {
-        let editor = Editor::open(&config.stage, config.layer.as_deref())
-            .map_err(|e| crate::StartError::Open(e.message))?;
+        let editor = Editor::open(
+            &config.stage,
+            config.layer.as_deref(),
+            config.anim_layer.as_deref(),
+        )
+        .map_err(|e| crate::StartError::Open(e.message))?;
         let http = tiny_http::Server::http(("127.0.0.1", config.port))
             .map_err(|e| crate::StartError::Bind(format!("127.0.0.1:{}: {e}", config.port)))?;
         let port = http
@@ -147,7 +178,7 @@ impl Server {
             let mut request = self.http.recv()?;
             let response = self.handle(&mut request);
             // A client that went away is not the server's problem.
-            let _ = request.respond(response);
+            let _ = respond(request, response);
         }
     }
 
@@ -234,17 +265,36 @@ impl Server {
         let ed = &mut self.editor;
         let ok = |v: Value| Ok(json_reply(200, &v));
         match (method, path) {
-            (Method::Get, "/api/scene") => ok(ed.scene()?),
+            (Method::Get, "/api/scene") => ok(ed.scene(query(url, "meshes") != Some("0"))?),
             (Method::Get, "/api/status") => ok(ed.status()),
             (Method::Get, "/api/frame") => {
                 let t = query(url, "t")
                     .and_then(|t| t.parse::<f64>().ok())
                     .ok_or_else(|| ApiError::new(400, "frame needs ?t=TIME"))?;
+                let pose = match query(url, "pose") {
+                    None | Some("deformed") => Pose::Deformed,
+                    Some("skinning") => Pose::Skinning,
+                    Some(p) => {
+                        let e = format!("pose {p}: expected deformed or skinning");
+                        return Err(ApiError::new(400, e));
+                    }
+                };
                 Ok(reply(
                     200,
                     "application/octet-stream",
-                    ed.frame(t)?.to_vec(),
+                    ed.frame(t, pose)?.to_vec(),
                 ))
+            }
+            (Method::Get, "/api/profile-frames") => {
+                let t = query(url, "t").and_then(|t| t.parse::<f64>().ok());
+                let net = query(url, "curvenet").map(percent_decoded);
+                match (t, net) {
+                    (Some(t), Some(net)) => ok(ed.profile_frames(&net, t)?),
+                    _ => Err(ApiError::new(
+                        400,
+                        "profile-frames needs ?t=TIME&curvenet=PATH",
+                    )),
+                }
             }
             (Method::Get, "/api/layer") => Ok(reply(
                 200,
@@ -273,12 +323,39 @@ impl Server {
             }
             (
                 _,
-                "/api/scene" | "/api/status" | "/api/frame" | "/api/layer" | "/api/diff"
-                | "/api/check" | "/api/op" | "/api/undo" | "/api/redo" | "/api/save",
+                "/api/scene"
+                | "/api/status"
+                | "/api/frame"
+                | "/api/profile-frames"
+                | "/api/layer"
+                | "/api/diff"
+                | "/api/check"
+                | "/api/op"
+                | "/api/undo"
+                | "/api/redo"
+                | "/api/save",
             ) => Err(ApiError::new(405, format!("{path}: method not allowed"))),
             _ => Err(ApiError::new(404, format!("{path}: no such endpoint"))),
         }
     }
+}
+
+/// Sends `response` in one write. `Request::respond` writes the head and the body separately,
+/// and a body that follows a head still unacknowledged waits (Nagle's algorithm) for the
+/// client's delayed ACK: about 40 ms on every small answer of a keep-alive connection.
+fn respond(request: Request, response: Reply) -> std::io::Result<()> {
+    let mut bytes = Vec::new();
+    let head_only = *request.method() == Method::Head;
+    response.raw_print(
+        &mut bytes,
+        request.http_version().clone(),
+        request.headers(),
+        head_only,
+        None,
+    )?;
+    let mut writer = request.into_writer();
+    writer.write_all(&bytes)?;
+    writer.flush()
 }
 
 /// The body, refused past [`MAX_BODY`] whether or not the client declared its length.

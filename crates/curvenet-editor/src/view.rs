@@ -10,12 +10,13 @@
 //! `{"kind": "mesh"|"curvenet", "path", "offset", "count", "xform"}`: `count` points (xyz) start
 //! at float `offset` of the data, in the prim's local space; `xform` is its local-to-world
 //! matrix at that time, 16 numbers in glam's column-major order (three.js `Matrix4.fromArray`).
-//! It also carries `skeletons` (joint world positions) and `error` (why the evaluator could
-//! not run, in which case meshes are at rest).
+//! It also carries `pose` (`deformed`, or `skinning`: skinning alone, meshes only), `skeletons`
+//! (joint world positions) and `error` (why the evaluator could not run, in which case meshes
+//! are at rest).
 
-use curvenet_eval::{EvalError, Evaluator};
-use curvenet_model::{AnimMap, Scene};
-use curvenet_usd::{StageReader, UsdError};
+use curvenet_eval::{Deformed, EvalError, Evaluator};
+use curvenet_model::{AnimMap, Param, Scene};
+use curvenet_usd::{settings, tokens, StageReader, UsdError};
 use glam::{DMat4, Vec3};
 use serde_json::{json, Value};
 use std::collections::HashMap;
@@ -39,13 +40,32 @@ impl From<&EvalError> for EvalProblem {
     }
 }
 
+/// What the view reads the stage through.
+enum Source {
+    /// The evaluator bound the pending state: its reader and scene serve the view too, so an
+    /// edit composes the stage once.
+    Bound(Box<Evaluator>),
+    /// It did not: the stage read on its own, shown at rest.
+    Read(Box<(StageReader, Scene)>),
+}
+
+/// Which deformation a frame's meshes show.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Pose {
+    /// Skinning, then the curvenet deformers: what `curvenet bake` writes.
+    Deformed,
+    /// Skinning alone (after blend shapes), before any curvenet: to compare with what they add.
+    Skinning,
+}
+
 pub struct View {
-    reader: StageReader,
-    scene: Scene,
-    evaluator: Result<Evaluator, EvalProblem>,
-    /// Encoded frames by time code bits. A view is never changed, only replaced, so they stay
-    /// true for its life.
-    frames: HashMap<u64, Rc<Vec<u8>>>,
+    source: Source,
+    /// Why frames show the meshes at rest (the evaluator's one-line error), if they do.
+    problem: Option<EvalProblem>,
+    warnings: Vec<String>,
+    /// Encoded frames by time code bits and pose. A view is never changed, only replaced, so
+    /// they stay true for its life.
+    frames: HashMap<(u64, Pose), Rc<Vec<u8>>>,
 }
 
 fn mat(m: DMat4) -> Vec<f64> {
@@ -56,18 +76,51 @@ fn flat(points: &[Vec3]) -> Vec<f32> {
     points.iter().flat_map(|p| p.to_array()).collect()
 }
 
+/// The deformed points of one evaluation: by mesh index, and by curvenet index.
+type Evaluated = (HashMap<usize, Vec<Vec3>>, Vec<(usize, Vec<Vec3>)>);
+
+fn evaluate(e: &mut Evaluator, time: f64, pose: Pose) -> Result<Evaluated, EvalError> {
+    let mut meshes = HashMap::new();
+    let mut nets = Vec::new();
+    match pose {
+        Pose::Deformed => {
+            for (d, p, _) in e.evaluate(time)?.prims {
+                match d {
+                    Deformed::Mesh(m) => {
+                        meshes.insert(m, p);
+                    }
+                    Deformed::Curvenet(c) => nets.push((c, p)),
+                    // The viewport shows meshes and curvenets only.
+                    Deformed::PointBased(_) => {}
+                }
+            }
+        }
+        Pose::Skinning => meshes.extend(e.evaluate_skinning(time)?),
+    }
+    Ok((meshes, nets))
+}
+
 impl View {
     /// The stage with `pending` layers (path, usda text) read in place of their files.
     pub fn open(stage: &Path, pending: &[(PathBuf, String)]) -> Result<View, UsdError> {
-        let mut reader = StageReader::open_with_overrides(stage, pending)?;
-        let scene = reader.read_scene()?;
-        // A rig that cannot bind is still shown (at rest), with the evaluator's one-line error.
-        let evaluator =
-            Evaluator::open_with_overrides(stage, pending).map_err(|e| EvalProblem::from(&e));
+        let (source, problem, warnings) = match Evaluator::open_with_overrides(stage, pending) {
+            Ok(e) => {
+                let warnings = e.warnings().to_vec();
+                (Source::Bound(Box::new(e)), None, warnings)
+            }
+            // A rig that cannot bind is still shown (at rest), with the evaluator's one-line
+            // error; a stage that does not even read is an error here.
+            Err(e) => {
+                let mut reader = StageReader::open_with_overrides(stage, pending)?;
+                let scene = reader.read_scene()?;
+                let problem = Some(EvalProblem::from(&e));
+                (Source::Read(Box::new((reader, scene))), problem, Vec::new())
+            }
+        };
         Ok(View {
-            reader,
-            scene,
-            evaluator,
+            source,
+            problem,
+            warnings,
             frames: HashMap::new(),
         })
     }
@@ -75,7 +128,7 @@ impl View {
     /// Marks the view as not showing the current state, for `message`: frames then show the
     /// meshes at rest with it.
     pub fn fail(&mut self, message: String) {
-        self.evaluator = Err(EvalProblem {
+        self.problem = Some(EvalProblem {
             prim: None,
             message,
         });
@@ -83,30 +136,76 @@ impl View {
     }
 
     pub fn eval_error(&self) -> Option<&EvalProblem> {
-        self.evaluator.as_ref().err()
+        self.problem.as_ref()
     }
 
-    pub fn warnings(&self) -> Vec<String> {
-        self.evaluator
-            .as_ref()
-            .map(|e| e.warnings().to_vec())
-            .unwrap_or_default()
+    /// The frame an adjustment of `knot` of `curvenet` acts in at `time`, on the pending state
+    /// (what the animator's gizmo converts a drag with); the one-line reason when there is none.
+    pub fn knot_frame(
+        &mut self,
+        curvenet: &str,
+        knot: u32,
+        time: f64,
+    ) -> Result<curvenet_eval::KnotFrame, String> {
+        match (&mut self.source, &self.problem) {
+            (Source::Bound(e), None) => e
+                .knot_frame(curvenet, knot, time)
+                .map_err(|e| e.to_string()),
+            (_, problem) => Err(format!(
+                "adjust: the stage does not evaluate, so the knot's frame is unknown: {}",
+                problem.as_ref().map_or("", |p| p.message.as_str())
+            )),
+        }
+    }
+
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    fn scene(&self) -> &Scene {
+        match &self.source {
+            Source::Bound(e) => e.scene(),
+            Source::Read(read) => &read.1,
+        }
+    }
+
+    fn reader(&mut self) -> &mut StageReader {
+        match &mut self.source {
+            Source::Bound(e) => e.reader(),
+            Source::Read(read) => &mut read.0,
+        }
+    }
+
+    /// Local-to-world transforms of `paths` at `time`.
+    fn world_xforms(&mut self, paths: &[String], time: f64) -> Result<Vec<DMat4>, UsdError> {
+        paths
+            .iter()
+            .map(|p| self.reader().local_to_world(p, time))
+            .collect()
     }
 
     fn skeletons(&mut self, time: f64) -> Result<Vec<Value>, UsdError> {
         let mut out = Vec::new();
-        for s in &self.scene.skeletons {
-            let skel = &s.skeleton;
-            let local = match s.animation {
-                Some(a) => {
-                    let anim = &self.scene.animations[a];
-                    let pose = self.reader.joint_pose(&anim.path, time)?;
-                    AnimMap::new(skel, &anim.joints)
-                        .and_then(|m| m.local_transforms(skel, &pose))
-                        .ok()
-                }
+        for s in 0..self.scene().skeletons.len() {
+            let (path, anim) = {
+                let scene = self.scene();
+                let sk = &scene.skeletons[s];
+                let anim = sk.animation.map(|a| scene.animations[a].path.clone());
+                (sk.path.clone(), anim)
+            };
+            let pose = match &anim {
+                Some(a) => Some(self.reader().joint_pose(a, time)?),
                 None => None,
             };
+            let to_world = self.reader().local_to_world(&path, time)?;
+            let scene = self.scene();
+            let sk = &scene.skeletons[s];
+            let skel = &sk.skeleton;
+            let local = sk.animation.zip(pose).and_then(|(a, pose)| {
+                AnimMap::new(skel, &scene.animations[a].joints)
+                    .and_then(|m| m.local_transforms(skel, &pose))
+                    .ok()
+            });
             let world = match local {
                 Some(l) => skel.world_from_local(&l),
                 None if skel.rest_local.len() == skel.len() => {
@@ -114,7 +213,6 @@ impl View {
                 }
                 None => skel.bind_world.clone(),
             };
-            let to_world = self.reader.local_to_world(&s.path, time)?;
             let positions: Vec<[f64; 3]> = world
                 .iter()
                 .map(|w| {
@@ -124,7 +222,7 @@ impl View {
                 })
                 .collect();
             out.push(json!({
-                "path": s.path,
+                "path": path,
                 "joints": skel.joints,
                 "parents": skel.parents,
                 "positions": positions,
@@ -133,35 +231,57 @@ impl View {
         Ok(out)
     }
 
-    /// The scene at the stage's start: meshes at rest, skeletons, and the curvenets as they
-    /// compose with the pending edit (`edited`: whether this session changed one).
-    pub fn scene_json(&mut self, edited: &dyn Fn(&str) -> bool) -> Result<Value, UsdError> {
-        let start = self.scene.time.start;
-        let mut meshes = Vec::new();
-        for m in &self.scene.meshes {
-            meshes.push(json!({
+    /// The scene at the stage's start: meshes at rest (unless `meshes` is false: they do not
+    /// change with an edit), skeletons, and the curvenets as they compose with the pending edit
+    /// (`edited`: whether this session changed one).
+    pub fn scene_json(
+        &mut self,
+        meshes: bool,
+        edited: &dyn Fn(&str) -> bool,
+    ) -> Result<Value, UsdError> {
+        let start = self.scene().time.start;
+        let mesh_paths: Vec<String> = match meshes {
+            true => self.scene().meshes.iter().map(|m| m.path.clone()).collect(),
+            false => Vec::new(),
+        };
+        let net_paths: Vec<String> = self
+            .scene()
+            .curvenets
+            .iter()
+            .map(|c| c.path.clone())
+            .collect();
+        let mesh_xf = self.world_xforms(&mesh_paths, start)?;
+        let net_xf = self.world_xforms(&net_paths, start)?;
+        let authored = net_paths
+            .iter()
+            .map(|p| self.reader().authored_settings(p))
+            .collect::<Result<Vec<_>, _>>()?;
+        let skeletons = self.skeletons(start)?;
+        let scene = self.scene();
+        let mut mesh_json = Vec::new();
+        for (m, xform) in scene.meshes.iter().zip(mesh_xf) {
+            mesh_json.push(json!({
                 "path": m.path,
                 "points": flat(&m.mesh.points),
                 "faceVertexCounts": m.mesh.face_counts,
                 "faceVertexIndices": m.mesh.face_indices,
-                "xform": mat(self.reader.local_to_world(&m.path, start)?),
-                "skeleton": m.binding.as_ref().map(|b| &self.scene.skeletons[b.skeleton].path),
-                "curvenets": self.scene.curvenets_on(&m.path).iter().map(|&c| &self.scene.curvenets[c].path).collect::<Vec<_>>(),
+                "xform": mat(xform),
+                "skeleton": m.binding.as_ref().map(|b| &scene.skeletons[b.skeleton].path),
+                "curvenets": scene.curvenets_on(&m.path).iter().map(|&c| &scene.curvenets[c].path).collect::<Vec<_>>(),
             }));
         }
         let mut curvenets = Vec::new();
-        for c in &self.scene.curvenets {
+        for ((c, xform), authored) in scene.curvenets.iter().zip(net_xf).zip(authored) {
             let skeleton = c
                 .binding
                 .as_ref()
-                .map(|b| self.scene.skeletons[b.skeleton].path.clone());
+                .map(|b| scene.skeletons[b.skeleton].path.clone());
             let bound: Vec<bool> = match &c.binding {
                 Some(b) => (0..c.curvenet.points.len())
                     .map(|i| b.influences.of_point(i).1.iter().any(|&w| w != 0.0))
                     .collect(),
                 None => vec![false; c.curvenet.points.len()],
             };
-            let xform = self.reader.local_to_world(&c.path, start)?;
             let mut j = net_json(
                 &c.path,
                 c.surface.as_deref(),
@@ -171,76 +291,116 @@ impl View {
                 xform,
                 edited(&c.path),
             );
+            j["authored"] = json!(authored
+                .iter()
+                .map(|&p| tokens::param_property(p))
+                .collect::<Vec<_>>());
             // A bind error shows next to the curvenet it blames.
             j["error"] = json!(self
-                .eval_error()
+                .problem
+                .as_ref()
                 .filter(|e| e.prim.as_deref() == Some(&c.path))
                 .map(|e| &e.message));
             curvenets.push(j);
         }
         curvenets.sort_by(|a, b| a["path"].as_str().cmp(&b["path"].as_str()));
-        let t = &self.scene.time;
-        Ok(json!({
+        let t = &scene.time;
+        let mut out = json!({
             "time": {"start": t.start, "end": t.end, "timeCodesPerSecond": t.time_codes_per_second, "framesPerSecond": t.frames_per_second},
-            "upAxis": self.scene.up_axis,
-            "meshes": meshes,
+            "upAxis": scene.up_axis,
             "curvenets": curvenets,
-            "skeletons": self.skeletons(start)?,
-        }))
+            "skeletons": skeletons,
+            // How the schema declares each setting (type, fallback, allowed tokens, doc).
+            "settings": Param::settings().map(settings::declaration).collect::<Vec<_>>(),
+        });
+        if meshes {
+            out["meshes"] = json!(mesh_json);
+        }
+        Ok(out)
     }
 
-    /// Frame `time`, encoded as the module doc says; cached.
-    pub fn frame(&mut self, time: f64) -> Result<Rc<Vec<u8>>, UsdError> {
-        if let Some(f) = self.frames.get(&time.to_bits()) {
+    /// Frame `time` in `pose`, encoded as the module doc says; cached. A skinning frame carries
+    /// the meshes only.
+    pub fn frame(&mut self, time: f64, pose: Pose) -> Result<Rc<Vec<u8>>, UsdError> {
+        let key = (time.to_bits(), pose);
+        if let Some(f) = self.frames.get(&key) {
             return Ok(f.clone());
         }
+        let mut error = self.problem.as_ref().map(|e| e.message.clone());
+        let (meshes, nets) = match (&mut self.source, &self.problem) {
+            (Source::Bound(e), None) => evaluate(e, time, pose).unwrap_or_else(|err| {
+                error = Some(err.to_string());
+                Default::default()
+            }),
+            _ => Default::default(),
+        };
+        let mesh_paths: Vec<String> = self.scene().meshes.iter().map(|m| m.path.clone()).collect();
+        let net_paths: Vec<String> = nets
+            .iter()
+            .map(|(c, _)| self.scene().curvenets[*c].path.clone())
+            .collect();
+        let mesh_xf = self.world_xforms(&mesh_paths, time)?;
+        let net_xf = self.world_xforms(&net_paths, time)?;
         let mut data: Vec<f32> = Vec::new();
         let mut segments = Vec::new();
-        let mut error = self.eval_error().map(|e| e.message.clone());
-        let evaluated = match &mut self.evaluator {
-            Ok(e) => match e.evaluate(time) {
-                Ok(f) => Some(f),
-                Err(err) => {
-                    error = Some(err.to_string());
-                    None
-                }
-            },
-            Err(_) => None,
-        };
-        for (m, mesh) in self.scene.meshes.iter().enumerate() {
-            let deformed = evaluated.as_ref().and_then(|f| {
-                f.prims.iter().find_map(|(d, p, _)| {
-                    (*d == curvenet_eval::Deformed::Mesh(m)).then_some(p.as_slice())
-                })
-            });
-            let points = deformed.unwrap_or(&mesh.mesh.points);
+        for (m, (path, xform)) in mesh_paths.iter().zip(mesh_xf).enumerate() {
+            let points = meshes
+                .get(&m)
+                .map_or(self.scene().meshes[m].mesh.points.as_slice(), Vec::as_slice);
             segments.push(json!({
-                "kind": "mesh", "path": mesh.path, "offset": data.len(), "count": points.len(),
-                "xform": mat(self.reader.local_to_world(&mesh.path, time)?),
+                "kind": "mesh", "path": path, "offset": data.len(), "count": points.len(),
+                "xform": mat(xform),
             }));
-            data.extend(flat(points));
+            data.extend(points.iter().flat_map(|p| p.to_array()));
         }
-        if let Some(f) = &evaluated {
-            for (d, p, _) in &f.prims {
-                if let curvenet_eval::Deformed::Curvenet(c) = d {
-                    let path = &self.scene.curvenets[*c].path;
-                    segments.push(json!({
-                        "kind": "curvenet", "path": path, "offset": data.len(), "count": p.len(),
-                        "xform": mat(self.reader.local_to_world(path, time)?),
-                    }));
-                    data.extend(flat(p));
-                }
-            }
+        for ((_, points), (path, xform)) in nets.iter().zip(net_paths.iter().zip(net_xf)) {
+            segments.push(json!({
+                "kind": "curvenet", "path": path, "offset": data.len(), "count": points.len(),
+                "xform": mat(xform),
+            }));
+            data.extend(points.iter().flat_map(|p| p.to_array()));
         }
         let header = json!({
             "time": time,
+            "pose": match pose { Pose::Deformed => "deformed", Pose::Skinning => "skinning" },
             "segments": segments,
             "skeletons": self.skeletons(time)?,
             "error": error,
         });
         let encoded = Rc::new(encode(&header, &data));
-        self.frames.insert(time.to_bits(), encoded.clone());
+        self.frames.insert(key, encoded.clone());
         Ok(encoded)
+    }
+}
+
+impl View {
+    /// The profile deformer's frames of curvenet `path` at `time` (world space, per segment
+    /// between samples: `at`, `along` = tangent × length, and per side `normal` and `across` =
+    /// binormal × width), for the viewport's overlay; `None` when it has no bound profile
+    /// deformer.
+    pub fn profile_frames(&mut self, path: &str, time: f64) -> Result<Option<Value>, EvalError> {
+        let Source::Bound(e) = &mut self.source else {
+            return Ok(None);
+        };
+        if self.problem.is_some() {
+            return Ok(None);
+        }
+        let Some(c) = e.scene().curvenets.iter().position(|c| c.path == path) else {
+            return Ok(None);
+        };
+        let v3 = |v: glam::DVec3| [v.x as f32, v.y as f32, v.z as f32];
+        let side =
+            |s: &curvenet_eval::SideAxes| json!({"normal": v3(s.normal), "across": v3(s.across)});
+        Ok(e.profile_frames(c, time)?.map(|segments| {
+            json!({
+                "curvenet": path,
+                "time": time,
+                "segments": segments.iter().map(|s| json!({
+                    "at": v3(s.midpoint), "along": v3(s.along),
+                    "left": side(&s.left), "right": side(&s.right),
+                })).collect::<Vec<_>>(),
+            })
+        }))
     }
 }
 
@@ -264,6 +424,10 @@ fn net_json(
         "knots": net.knots(),
         "bound": bound,
         "settings": net,
+        // Every setting's value by property name, the schema's fallback where unauthored.
+        "values": Param::settings()
+            .filter_map(|p| Some((tokens::param_property(p).to_string(), settings::to_json(&net.setting(p)?))))
+            .collect::<serde_json::Map<String, Value>>(),
     })
 }
 
@@ -276,8 +440,6 @@ pub fn encode(header: &Value, data: &[f32]) -> Vec<u8> {
     while out.len() % 4 != 0 {
         out.push(0);
     }
-    for f in data {
-        out.extend(f.to_le_bytes());
-    }
+    out.extend(data.iter().flat_map(|f| f.to_le_bytes()));
     out
 }

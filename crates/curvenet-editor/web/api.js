@@ -16,7 +16,8 @@ async function call(method, path, body) {
 }
 
 export const api = {
-  scene: () => call('GET', '/api/scene'),
+  // Meshes (topology, rest points) only when asked: no edit changes them.
+  scene: (meshes = true) => call('GET', meshes ? '/api/scene' : '/api/scene?meshes=0'),
   status: () => call('GET', '/api/status'),
   op: (op) => call('POST', '/api/op', op),
   undo: () => call('POST', '/api/undo'),
@@ -24,11 +25,13 @@ export const api = {
   save: () => call('POST', '/api/save'),
   diff: () => call('GET', '/api/diff'),
   check: () => call('GET', '/api/check'),
+  profileFrames: (t, net) => call('GET', `/api/profile-frames?t=${t}&curvenet=${encodeURIComponent(net)}`),
 };
 
 // A frame: a u32 header length, the JSON header, padding to 4 bytes, then f32 points.
-export async function fetchFrame(t) {
-  const r = await fetch(`/api/frame?t=${t}`, { headers: { 'X-Curvenet-Token': token } });
+// `pose`: 'deformed' (what a bake writes) or 'skinning' (skinning alone, meshes only).
+export async function fetchFrame(t, pose = 'deformed') {
+  const r = await fetch(`/api/frame?t=${t}&pose=${pose}`, { headers: { 'X-Curvenet-Token': token } });
   if (!r.ok) throw new ApiError((await r.json()).error);
   const buf = await r.arrayBuffer();
   const n = new DataView(buf).getUint32(0, true);

@@ -2,11 +2,13 @@
 import * as THREE from 'three';
 import { api, fetchFrame } from './api.js';
 import { Viewport } from './viewport.js';
+import { renderSettings } from './settings.js';
 
 const $ = (id) => document.getElementById(id);
 const view = new Viewport($('viewport'));
 const state = {
-  scene: null, status: null, time: 0, shownTime: null, frames: new Map(),
+  scene: null, status: null, time: 0, shownTime: null, frames: new Map(), skinFrames: new Map(), hidden: new Set(),
+  profileFrames: new Map(),
   selected: new Set(), spline: null, drag: null, active: null, drawFrom: null, playing: false, lastError: null, ready: false,
 };
 
@@ -18,7 +20,7 @@ function message(text, ok = false) {
 
 function setStatus(s) {
   state.status = s;
-  $('layer').textContent = s.layer;
+  $('layer').textContent = s.layerShown ?? s.layer;
   $('unsaved').hidden = !s.dirty;
   document.title = `${s.dirty ? '● ' : ''}curvenet edit — ${s.layer}`;
   $('undo').disabled = !s.canUndo;
@@ -32,22 +34,62 @@ function nets() { return state.scene?.curvenets ?? []; }
 // evaluated frame.
 function drawPose() { return tool() === 'draw' || state.drag !== null; }
 
+// What the meshes show: `deformed` (what a bake writes), `skinning` (linear blend skinning
+// alone) or `both` (deformed, with skinning alone ghosted over it).
+function pose() { return document.querySelector('input[name="pose"]:checked').value; }
+
 function showMeshes() {
   const frame = state.frames.get(state.shownTime);
+  const skin = state.skinFrames.get(state.shownTime);
   if (drawPose()) view.setFrame(null, state.scene.meshes);
+  else if (pose() === 'skinning' && skin) view.setFrame(skin);
   else if (frame) view.setFrame(frame);
+  view.setGhost(!drawPose() && pose() === 'both' ? skin : null);
+}
+
+function visibleNets() { return nets().filter((n) => !state.hidden.has(n.path)); }
+
+// The profile frames of the visible curvenets at the shown frame, when asked for (cached until
+// the next edit; a curvenet without a profile deformer has none).
+async function showProfileFrames() {
+  const t = state.shownTime;
+  if (!$('show-frames').checked || drawPose() || t === null) return view.setProfileFrames([]);
+  if (!state.profileFrames.has(t)) {
+    state.profileFrames.set(t, Promise.all(nets().map((n) => api.profileFrames(t, n.path).catch(() => null))));
+  }
+  const answers = await state.profileFrames.get(t);
+  if (state.shownTime !== t || !$('show-frames').checked) return;
+  view.setProfileFrames(answers.filter((a) => a && !state.hidden.has(a.curvenet)));
+  view.render();
 }
 
 function redrawNets() {
-  view.setCurvenets(nets(), drawPose() ? null : state.frames.get(state.shownTime), state.selected, state.active);
+  showProfileFrames();
+  view.setCurvenets(visibleNets(), drawPose() ? null : state.frames.get(state.shownTime), state.selected, state.active);
   view.render();
   const sel = [...state.selected];
   $('selection').textContent = sel.length ? `selected: ${sel.join(', ')}`
     : state.spline ? `spline ${state.spline.index} of ${state.spline.net}` : 'no knots selected';
+  animator.update();
 }
 
+// Animator mode (the "animate" tool): a gizmo on the one selected knot keys its adjustment.
+// Loaded after the page's first modules (see the start below); until then, inert.
+let animator = { update() {}, hovering: () => false, describe: () => ({ attached: false, mode: null, knot: null }) };
+const animatorHooks = {
+  on: () => tool() === 'animate',
+  knot: () => {
+    const sel = [...state.selected];
+    return sel.length === 1 ? view.knots.find((k) => `${k.net}#${k.index}` === sel[0]) ?? null : null;
+  },
+  time: () => state.time,
+  send: (body) => { state.active = body.curvenet; return run(api.op(body)); },
+  status: () => state.status,
+};
+
 async function loadScene(first = false) {
-  const scene = await api.scene();
+  const scene = await api.scene(first);
+  if (!first) scene.meshes = state.scene.meshes;
   state.scene = scene;
   setStatus(scene.status);
   if (first) {
@@ -64,8 +106,32 @@ async function loadScene(first = false) {
   const live = new Set(nets().flatMap((n) => n.knots.map((k) => `${n.path}#${k}`)));
   for (const s of [...state.selected]) if (!live.has(s)) state.selected.delete(s);
   state.spline = null;
+  showNetPanels();
   redrawNets();
   if (first) view.frame();
+}
+
+// The settings of the active curvenet, and a visibility box per curvenet.
+function showNetPanels() {
+  const active = nets().find((n) => n.path === state.active);
+  $('settings-net').textContent = active?.path ?? '';
+  // A refused value leaves the panel showing what the curvenet still holds.
+  const send = (values) => op({ op: 'set', values }).then((r) => { if (!r) showNetPanels(); });
+  renderSettings($('settings'), state.scene.settings, active, send);
+  $('net-visibility').innerHTML = '';
+  for (const n of nets()) {
+    const label = document.createElement('label');
+    const box = document.createElement('input');
+    box.type = 'checkbox';
+    box.checked = !state.hidden.has(n.path);
+    box.dataset.net = n.path;
+    box.onchange = () => {
+      if (box.checked) state.hidden.delete(n.path); else state.hidden.add(n.path);
+      redrawNets();
+    };
+    label.append(box, ` ${n.path}`);
+    $('net-visibility').appendChild(label);
+  }
 }
 
 async function showTime(t) {
@@ -76,6 +142,7 @@ async function showTime(t) {
     frame = await fetchFrame(t);
     state.frames.set(t, frame);
   }
+  if (pose() !== 'deformed' && !state.skinFrames.has(t)) state.skinFrames.set(t, await fetchFrame(t, 'skinning'));
   if (state.time !== t) return; // a later scrub won
   state.shownTime = t;
   showMeshes();
@@ -95,6 +162,8 @@ async function run(promise, after) {
     await loadScene();
     // The server re-bound the deformers on the pending edit: every cached frame is stale.
     state.frames.clear();
+    state.skinFrames.clear();
+    state.profileFrames.clear();
     await showTime(state.time);
     if (after) after(r);
     refreshDiff();
@@ -145,16 +214,69 @@ canvas.addEventListener('pointerdown', (e) => { down = e.button === 0 && !e.altK
 // Pressing on a knot with the select tool drags it (a slide) instead of orbiting: decided in the
 // capture phase, before OrbitControls sees the press. The drag runs in the drawn pose, where the
 // session's surface is.
+// Pressing off a knot (or with Shift) starts a box selection instead, as in a DCC viewport;
+// Alt+LMB still orbits.
 canvas.addEventListener('pointerdown', (e) => {
-  if (tool() !== 'select' || e.button !== 0 || e.altKey || e.shiftKey) return;
+  if (tool() !== 'select' || e.button !== 0 || e.altKey) return;
   const k = view.pickKnot(e.clientX, e.clientY);
-  if (!k) return;
   view.controls.enabled = false;
+  canvas.setPointerCapture(e.pointerId);
+  if (!k || e.shiftKey) {
+    state.box = { x0: e.clientX, y0: e.clientY, x1: e.clientX, y1: e.clientY, add: e.shiftKey };
+    return;
+  }
   state.drag = { net: k.net, index: k.index };
   showMeshes();
   redrawNets();
 }, { capture: true });
+canvas.addEventListener('pointermove', (e) => {
+  if (!state.box) return;
+  Object.assign(state.box, { x1: e.clientX, y1: e.clientY });
+  showMarquee(state.box);
+});
+
+function showMarquee(b) {
+  const m = $('marquee');
+  m.hidden = !b;
+  if (!b) return;
+  const r = $('viewport').getBoundingClientRect();
+  Object.assign(m.style, {
+    left: `${Math.min(b.x0, b.x1) - r.left}px`, top: `${Math.min(b.y0, b.y1) - r.top}px`,
+    width: `${Math.abs(b.x1 - b.x0)}px`, height: `${Math.abs(b.y1 - b.y0)}px`,
+  });
+}
+
+// The knots whose screen position lies in the box: they replace the selection, or join it with
+// Shift. The active curvenet follows the selection when it has none of the boxed knots.
+function boxSelect(b) {
+  const [xa, xb] = [Math.min(b.x0, b.x1), Math.max(b.x0, b.x1)];
+  const [ya, yb] = [Math.min(b.y0, b.y1), Math.max(b.y0, b.y1)];
+  const inside = view.knots.filter((k) => {
+    const [x, y] = view.project(k.world);
+    return x >= xa && x <= xb && y >= ya && y <= yb;
+  });
+  if (!b.add) state.selected.clear();
+  for (const k of inside) state.selected.add(`${k.net}#${k.index}`);
+  state.spline = null;
+  if (inside.length && !inside.some((k) => k.net === state.active)) {
+    state.active = inside[0].net;
+    $('net').value = state.active;
+  }
+  redrawNets();
+}
+
 canvas.addEventListener('pointerup', async (e) => {
+  if (state.box) {
+    const b = state.box;
+    state.box = null;
+    view.controls.enabled = true;
+    showMarquee(null);
+    if (Math.hypot(b.x1 - b.x0, b.y1 - b.y0) > 4) {
+      down = null;
+      return boxSelect(b);
+    }
+    // Not dragged: a click (below).
+  }
   const drag = state.drag;
   if (drag) {
     view.controls.enabled = true;
@@ -176,6 +298,7 @@ canvas.addEventListener('pointerup', async (e) => {
   if (!down || Math.hypot(e.clientX - down[0], e.clientY - down[1]) > 4) return;
   down = null;
   if (tool() === 'draw') return drawClick(e);
+  if (tool() === 'animate' && animator.hovering()) return; // a click on the gizmo
   const k = view.pickKnot(e.clientX, e.clientY);
   if (!e.shiftKey) state.selected.clear();
   // Not on a knot: a curve picks its spline (for split and delete).
@@ -225,13 +348,25 @@ $('create').onclick = () => {
   if ($('new-deformer').value) body.deformer = $('new-deformer').value;
   run(api.op(body), () => { state.active = body.curvenet; loadScene(); });
 };
-$('net').onchange = () => { state.active = $('net').value; state.drawFrom = null; redrawNets(); };
+$('net').onchange = () => { state.active = $('net').value; state.drawFrom = null; showNetPanels(); redrawNets(); };
+$('mirror').onclick = () => {
+  const body = { op: 'mirror' };
+  const axis = { x: [1, 0, 0], y: [0, 1, 0], z: [0, 0, 1] }[$('mirror-plane').value];
+  if (axis) Object.assign(body, { normal: axis, point: [0, 0, 0] });
+  if ($('mirror-scope').value === 'spline') {
+    if (!state.spline) return message('mirror: click on a curve first (or mirror all splines)');
+    body.splines = [state.spline.index];
+  }
+  op(body);
+};
+document.querySelectorAll('input[name="pose"]').forEach((r) => { r.onchange = () => showTime(state.time); });
 $('undo').onclick = () => run(api.undo());
 $('redo').onclick = () => run(api.redo());
 $('save').onclick = () => run(api.save(), () => { refreshCheck(); message('saved', true); });
 $('refresh-diff').onclick = refreshDiff;
 $('refresh-check').onclick = refreshCheck;
 $('show-joints').onchange = () => { view.joints.visible = $('show-joints').checked; view.render(); };
+$('show-frames').onchange = () => showProfileFrames();
 $('show-handles').onchange = () => { view.showHandles = $('show-handles').checked; redrawNets(); };
 document.querySelectorAll('input[name="tool"]').forEach((r) => {
   r.onchange = () => { state.drawFrom = null; showMeshes(); redrawNets(); };
@@ -288,10 +423,17 @@ window.curvenetTest = {
   splines: (path) => view.splines.filter((s) => s.net === path).map((s) => s.pts.map((q) => q.toArray())),
   knots: (path) => view.knots.filter((k) => k.net === path).map((k) => ({ index: k.index, world: k.world.toArray() })),
   coverage: () => view.coverage(),
+  gizmo: () => animator.describe(),
+  ghostVisible: (path) => !!view.ghosts.get(path)?.visible,
+  // Line segments the profile frames overlay draws.
+  frameLines: () => view.frames.children.reduce((n, l) => n + l.geometry.attributes.position.count / 2, 0),
 };
 
 (async () => {
   try {
+    // A second wave of modules, on connections the first wave opened: tiny_http (the server)
+    // can leave one of many connections opened at once waiting for seconds.
+    animator = (await import('./animate.js')).createAnimator(view, animatorHooks);
     await loadScene(true);
     await showTime(state.time);
     refreshDiff();

@@ -5,6 +5,17 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 
 const KNOT = new THREE.Color(0xffd040), KNOT_SEL = new THREE.Color(0xff4060), KNOT_BOUND = new THREE.Color(0x60d0ff);
 export const MESH_COLOR = 0x9aa6b8;
+const GHOST_COLOR = 0x70c8ff;
+
+// A mesh's points (local space) and transform from a frame segment or the scene's rest mesh.
+function setPoints(mesh, s) {
+  mesh.geometry.attributes.position.array.set(s.points);
+  mesh.geometry.attributes.position.needsUpdate = true;
+  mesh.geometry.computeVertexNormals();
+  mesh.geometry.computeBoundingSphere();
+  mesh.geometry.computeBoundingBox();
+  mesh.matrix.fromArray(s.xform);
+}
 
 // A spline's span as a Bézier (Catmull-Rom spans converted as curvenet-geom does).
 function bezier(basis, p) {
@@ -60,7 +71,8 @@ export class Viewport {
     this.meshes = new Map(); // path -> THREE.Mesh
     this.nets = new THREE.Group();
     this.joints = new THREE.Group();
-    this.scene.add(this.nets, this.joints);
+    this.frames = new THREE.Group(); // the profile frames overlay
+    this.scene.add(this.nets, this.joints, this.frames);
     this.knots = []; // {net, index, world: Vector3}
     this.showHandles = true;
     new ResizeObserver(() => this.resize()).observe(el);
@@ -79,7 +91,10 @@ export class Viewport {
 
   setMeshes(meshes) {
     for (const m of this.meshes.values()) this.scene.remove(m);
+    for (const m of this.ghosts?.values() ?? []) this.scene.remove(m);
     this.meshes.clear();
+    // A see-through copy of each mesh, for showing a second pose over the first.
+    this.ghosts = new Map();
     for (const m of meshes) {
       const g = new THREE.BufferGeometry();
       g.setAttribute('position', new THREE.BufferAttribute(new Float32Array(m.points), 3));
@@ -91,6 +106,25 @@ export class Viewport {
       mesh.userData.path = m.path;
       this.scene.add(mesh);
       this.meshes.set(m.path, mesh);
+      const ghost = new THREE.Mesh(g.clone(), new THREE.MeshStandardMaterial({
+        color: GHOST_COLOR, side: THREE.DoubleSide, transparent: true, opacity: 0.35, depthWrite: false,
+        // Drawn just in front where the two poses coincide, so they do not fight over pixels.
+        polygonOffset: true, polygonOffsetFactor: -1, polygonOffsetUnits: -1,
+      }));
+      ghost.matrixAutoUpdate = false;
+      ghost.visible = false;
+      ghost.renderOrder = 1;
+      this.scene.add(ghost);
+      this.ghosts.set(m.path, ghost);
+    }
+  }
+
+  // The ghosts show `frame`'s meshes (null hides them).
+  setGhost(frame) {
+    for (const [path, ghost] of this.ghosts) {
+      const s = frame?.segments.get(`mesh:${path}`);
+      ghost.visible = !!s;
+      if (s) setPoints(ghost, s);
     }
   }
 
@@ -99,13 +133,7 @@ export class Viewport {
   setFrame(frame, rest = null) {
     for (const [path, mesh] of this.meshes) {
       const s = rest ? rest.find((m) => m.path === path) : frame.segments.get(`mesh:${path}`);
-      if (!s) continue;
-      mesh.geometry.attributes.position.array.set(s.points);
-      mesh.geometry.attributes.position.needsUpdate = true;
-      mesh.geometry.computeVertexNormals();
-      mesh.geometry.computeBoundingSphere();
-      mesh.geometry.computeBoundingBox();
-      mesh.matrix.fromArray(s.xform);
+      if (s) setPoints(mesh, s);
     }
   }
 
@@ -146,6 +174,29 @@ export class Viewport {
       const pts = new THREE.Points(g, new THREE.PointsMaterial({ size: 9, sizeAttenuation: false, vertexColors: true, depthTest: false }));
       pts.renderOrder = 2;
       this.nets.add(pts);
+    }
+  }
+
+  // The profile deformer's frames (`/api/profile-frames` answers): per segment, each side's
+  // extent across the curve (its width) and its normal; green the left side, magenta the right.
+  setProfileFrames(answers) {
+    this.frames.clear();
+    const left = [], right = [];
+    for (const a of answers) {
+      for (const s of a.segments) {
+        const at = new THREE.Vector3(...s.at);
+        for (const [side, sign, out] of [[s.left, 1, left], [s.right, -1, right]]) {
+          const across = new THREE.Vector3(...side.across).multiplyScalar(sign);
+          const foot = at.clone().addScaledVector(across, 0.5);
+          out.push(at, at.clone().add(across), foot, foot.clone().addScaledVector(new THREE.Vector3(...side.normal), across.length()));
+        }
+      }
+    }
+    for (const [pts, color] of [[left, 0x50e070], [right, 0xe050d0]]) {
+      if (!pts.length) continue;
+      const lines = new THREE.LineSegments(new THREE.BufferGeometry().setFromPoints(pts), new THREE.LineBasicMaterial({ color, depthTest: false }));
+      lines.renderOrder = 3;
+      this.frames.add(lines);
     }
   }
 

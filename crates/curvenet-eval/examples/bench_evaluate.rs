@@ -3,10 +3,13 @@
 //!
 //! * `evaluateSeconds`: every frame through `Evaluator::evaluate` (pose reads, transforms,
 //!   skinning), results dropped as it goes, so memory is reused as a long-running process would.
-//! * `kernelSeconds`: the linear-blend kernel alone over the same points and frames.
+//! * `kernelSeconds`: the skinning kernel alone (linear or dual-quaternion, as each mesh's
+//!   binding says) over the same points and frames.
 //!
 //! Each is the best of REPEATS runs (default 5).
 use curvenet_eval::Evaluator;
+use curvenet_model::SkinningMethod;
+use curvenet_skin::{dqs, lbs};
 use std::time::Instant;
 
 fn main() {
@@ -49,16 +52,23 @@ fn main() {
         points += mesh.mesh.points.len();
         let skin = vec![glam::DMat4::IDENTITY; scene.skeletons[b.skeleton].skeleton.len()];
         let mut out = vec![glam::Vec3::ZERO; mesh.mesh.points.len()];
+        let (rest, id) = (&mesh.mesh.points, glam::DMat4::IDENTITY);
         kernel += best(&mut || {
             for _ in &frames {
-                curvenet_skin::lbs::skin_points(
-                    &mesh.mesh.points,
-                    &b.geom_bind,
-                    &skin,
-                    &glam::DMat4::IDENTITY,
-                    &b.influences,
-                    &mut out,
-                );
+                match b.method {
+                    SkinningMethod::ClassicLinear => {
+                        lbs::skin_points(rest, &b.geom_bind, &skin, &id, &b.influences, &mut out)
+                    }
+                    SkinningMethod::DualQuaternion => dqs::skin_points(
+                        rest,
+                        &b.geom_bind,
+                        &skin,
+                        b.joints.as_deref(),
+                        &id,
+                        &b.influences,
+                        &mut out,
+                    ),
+                }
             }
         });
     }

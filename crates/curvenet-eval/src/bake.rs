@@ -2,9 +2,9 @@
 //! layer, or for render farms as one value clip per chunk of frames plus a layer that stitches
 //! them (USD value clips), so each chunk can bake in its own process.
 
-use crate::evaluator::{Deformed, Evaluator};
+use crate::evaluator::{Deformed, Evaluator, Moved};
 use crate::EvalError;
-use curvenet_usd::bake::{write_bake_as, write_clip_manifest, BakeLayer, BakeOutput, BakedMesh};
+use curvenet_usd::bake::{write_bake_as, write_clip_manifest, BakeLayer, BakeOutput, BakedPrim};
 use curvenet_usd::{tokens, UsdError};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -36,6 +36,35 @@ pub struct BakeTimings {
     pub evaluate: f64,
     /// Building and writing the baked layer(s).
     pub write: f64,
+}
+
+/// The time codes a bake samples.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sampling {
+    /// First and last time code, inclusive; `None`: the stage's ([`Evaluator::default_frames`]).
+    pub range: Option<(f64, f64)>,
+    /// Time codes between samples: 1 samples every time code, whatever the stage's
+    /// `timeCodesPerSecond`; 0.25 four times per time code (motion blur).
+    pub step: f64,
+}
+
+impl Default for Sampling {
+    fn default() -> Sampling {
+        Sampling {
+            range: None,
+            step: 1.0,
+        }
+    }
+}
+
+impl Sampling {
+    /// Every time code of `start..=end`.
+    pub fn frames(start: f64, end: f64) -> Sampling {
+        Sampling {
+            range: Some((start, end)),
+            step: 1.0,
+        }
+    }
 }
 
 /// How a bake splits its frames into value clips (`--chunk`).
@@ -83,24 +112,24 @@ pub fn manifest_path(out: &Path) -> PathBuf {
 pub fn bake(
     stage: &Path,
     out: &Path,
-    frames: Option<Vec<f64>>,
+    sampling: Sampling,
     progress: impl FnMut(usize, usize),
 ) -> Result<BakeReport, EvalError> {
-    bake_with(stage, out, frames, None, progress)
+    bake_with(stage, out, sampling, None, progress)
 }
 
 /// Bakes, optionally in value-clip chunks (see [`Chunking`]).
 pub fn bake_with(
     stage: &Path,
     out: &Path,
-    frames: Option<Vec<f64>>,
+    sampling: Sampling,
     chunking: Option<Chunking>,
     mut progress: impl FnMut(usize, usize),
 ) -> Result<BakeReport, EvalError> {
     // Fail before the work, not after it: a long bake must not end on a missing directory.
     curvenet_usd::write::check_output(out)?;
     let clock = Instant::now();
-    let mut job = Job::open(stage, frames)?;
+    let mut job = Job::open(stage, sampling)?;
     let mut seconds = BakeTimings {
         open: clock.elapsed().as_secs_f64(),
         ..BakeTimings::default()
@@ -205,15 +234,26 @@ pub fn bake_with(
     })
 }
 
+/// The samples of `start..=end`, `step` apart, or why there are none.
+fn sampled(stage: &Path, start: f64, end: f64, step: f64) -> Result<Vec<f64>, UsdError> {
+    match curvenet_model::sampling_problem(start, end, step) {
+        Some(problem) => Err(UsdError::file(stage, format!("cannot bake: {problem}"))),
+        None => Ok(curvenet_model::samples_between(start, end, step)),
+    }
+}
+
 /// One stage opened for baking.
 struct Job {
     eval: Evaluator,
     frames: Vec<f64>,
+    /// The prims baked as points: what the evaluator deforms, but for the meshes in `moved`.
     deformed: Vec<Deformed>,
+    /// The prims baked as transforms.
+    moved: Vec<Moved>,
 }
 
 impl Job {
-    fn open(stage: &Path, frames: Option<Vec<f64>>) -> Result<Job, EvalError> {
+    fn open(stage: &Path, sampling: Sampling) -> Result<Job, EvalError> {
         let eval = Evaluator::open(stage)?;
         if eval.scene().meshes.is_empty() {
             // With nothing to bake, what composition dropped is the likely reason: say it.
@@ -225,9 +265,14 @@ impl Job {
             return Err(UsdError::file(stage, message).into());
         }
         eval.check_rate()?;
-        let frames = match frames {
-            Some(f) => f,
-            None => eval.default_frames()?,
+        let frames = match (sampling.range, sampling.step) {
+            (Some((a, b)), step) => sampled(stage, a, b, step)?,
+            (None, 1.0) => eval.default_frames()?,
+            (None, step) => match eval.default_frames()?.as_slice() {
+                [] => Vec::new(),
+                [a, .., b] => sampled(stage, *a, *b, step)?,
+                [a] => sampled(stage, *a, *a, step)?,
+            },
         };
         if frames.is_empty() {
             return Err(UsdError::file(
@@ -236,16 +281,22 @@ impl Job {
             )
             .into());
         }
-        let deformed = eval.deformed();
+        let moved = eval.moved();
+        let deformed = eval
+            .deformed()
+            .into_iter()
+            .filter(|d| !matches!(d, Deformed::Mesh(m) if moved.contains(&Moved::Mesh(*m))))
+            .collect();
         Ok(Job {
             eval,
             frames,
             deformed,
+            moved,
         })
     }
 
     /// The layer's description with no samples yet.
-    fn layer(&mut self, stage: &Path, frames: &[f64], mut meshes: Vec<BakedMesh>) -> BakeLayer {
+    fn layer(&mut self, stage: &Path, frames: &[f64], mut meshes: Vec<BakedPrim>) -> BakeLayer {
         if meshes.is_empty() {
             meshes = self.slots(0);
         }
@@ -262,31 +313,50 @@ impl Job {
         }
     }
 
-    fn slots(&self, capacity: usize) -> Vec<BakedMesh> {
+    /// One empty slot per baked prim: those baked as points, then those baked as transforms.
+    fn slots(&self, capacity: usize) -> Vec<BakedPrim> {
         let scene = self.eval.scene();
-        self.deformed
-            .iter()
-            .map(|d| match *d {
-                Deformed::Mesh(m) => {
-                    let mesh = &scene.meshes[m];
-                    BakedMesh {
-                        path: mesh.path.clone(),
-                        points: Vec::with_capacity(capacity),
-                        normals: mesh
-                            .normals
-                            .as_ref()
-                            .map(|n| (n.name.clone(), Vec::with_capacity(capacity))),
-                        was_skinned: mesh.binding.is_some(),
-                    }
-                }
-                Deformed::Curvenet(c) => BakedMesh {
-                    path: scene.curvenets[c].path.clone(),
+        let moved = self.moved.iter().map(|m| {
+            let (path, was_skinned) = match *m {
+                Moved::Mesh(m) => (&scene.meshes[m].path, true),
+                Moved::Rigid(r) => (&scene.rigid[r].path, true),
+            };
+            BakedPrim {
+                path: path.clone(),
+                transforms: Vec::with_capacity(capacity),
+                was_skinned,
+                ..BakedPrim::default()
+            }
+        });
+        let points = self.deformed.iter().map(|d| match *d {
+            Deformed::Mesh(m) => {
+                let mesh = &scene.meshes[m];
+                BakedPrim {
+                    path: mesh.path.clone(),
                     points: Vec::with_capacity(capacity),
-                    normals: None,
-                    was_skinned: scene.curvenets[c].binding.is_some(),
-                },
-            })
-            .collect()
+                    normals: mesh
+                        .normals
+                        .as_ref()
+                        .map(|n| (n.name.clone(), Vec::with_capacity(capacity))),
+                    // Blend shapes too are UsdSkel's: the baked points already hold them.
+                    was_skinned: mesh.binding.is_some() || mesh.blend_shapes.is_some(),
+                    ..BakedPrim::default()
+                }
+            }
+            Deformed::Curvenet(c) => BakedPrim {
+                path: scene.curvenets[c].path.clone(),
+                points: Vec::with_capacity(capacity),
+                was_skinned: scene.curvenets[c].binding.is_some(),
+                ..BakedPrim::default()
+            },
+            Deformed::PointBased(i) => BakedPrim {
+                path: scene.point_based[i].path.clone(),
+                points: Vec::with_capacity(capacity),
+                was_skinned: true,
+                ..BakedPrim::default()
+            },
+        });
+        points.chain(moved).collect()
     }
 
     fn evaluate(
@@ -300,11 +370,20 @@ impl Job {
         let mut baked = self.slots(frames.len());
         for (i, &t) in frames.iter().enumerate() {
             let frame = self.eval.evaluate(t)?;
-            for (slot, (_, points, normals)) in baked.iter_mut().zip(frame.prims) {
+            // The frame lists every deformed prim, rigid meshes included; the slots skip those.
+            let points = frame
+                .prims
+                .into_iter()
+                .filter(|(d, _, _)| self.deformed.contains(d));
+            let (point_slots, transform_slots) = baked.split_at_mut(self.deformed.len());
+            for (slot, (_, points, normals)) in point_slots.iter_mut().zip(points) {
                 slot.points.push(points);
                 if let (Some((_, out)), Some(n)) = (slot.normals.as_mut(), normals) {
                     out.push(n);
                 }
+            }
+            for (slot, (_, xf)) in transform_slots.iter_mut().zip(frame.transforms) {
+                slot.transforms.push(xf);
             }
             progress(i + 1, frames.len());
         }
@@ -319,6 +398,7 @@ impl Job {
             .map(|d| match *d {
                 Deformed::Mesh(m) => scene.meshes[m].mesh.points.len(),
                 Deformed::Curvenet(c) => scene.curvenets[c].curvenet.points.len(),
+                Deformed::PointBased(i) => scene.point_based[i].points.len(),
             })
             .sum()
     }

@@ -1,11 +1,19 @@
 use crate::deformers::Bound;
 use crate::pose::{apply_adjustment, knot_rotation, SkelPose};
 use crate::EvalError;
-use curvenet_model::{AnimMap, DeformerMethod, Scene, SkelBinding};
-use curvenet_skin::lbs;
+use curvenet_model::{AnimMap, DeformerMethod, Scene, SkelBinding, WeightMap};
 use curvenet_usd::{tokens, StageReader, UsdError};
 use glam::{DMat4, Vec3};
 use std::path::Path;
+
+// What tools that show a rig ask of it besides frames (skinning alone, the profile frames).
+pub(crate) mod inspect;
+// The frame an animator's adjustment acts in, and world drags converted into it.
+pub(crate) mod knot_frame;
+// Blend shapes, then linear or dual-quaternion skinning.
+mod skinning;
+// Other point-based prims, and the prims UsdSkel moves as a whole.
+mod rigid;
 
 /// Which prim a set of deformed points belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -14,6 +22,17 @@ pub enum Deformed {
     Mesh(usize),
     /// Index into [`Scene::curvenets`]: the posed control points.
     Curvenet(usize),
+    /// Index into [`Scene::point_based`].
+    PointBased(usize),
+}
+
+/// A prim UsdSkel moves as a whole, by its transform.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Moved {
+    /// Index into [`Scene::meshes`]: a mesh bound rigidly that nothing else deforms.
+    Mesh(usize),
+    /// Index into [`Scene::rigid`].
+    Rigid(usize),
 }
 
 /// The deformed prims at one time code. Points are in each prim's local space, as USD stores
@@ -22,6 +41,8 @@ pub enum Deformed {
 pub struct Frame {
     pub time: f64,
     pub prims: Vec<(Deformed, Vec<Vec3>, Option<Vec<Vec3>>)>,
+    /// The new local transform (replacing its xformOps) of each prim UsdSkel moves as a whole.
+    pub transforms: Vec<(Moved, DMat4)>,
 }
 
 /// A curvenet at one time code, in its own prim's space.
@@ -37,6 +58,10 @@ pub struct Evaluator {
     reader: StageReader,
     scene: Scene,
     anims: Vec<Option<(String, AnimMap)>>,
+    /// Per mesh, the animation driving its blend shapes ([`skinning::blend_drivers`]).
+    blend_drivers: Vec<Option<(String, WeightMap)>>,
+    /// Per mesh with face-varying normals, the binding they are skinned with.
+    normal_bindings: Vec<Option<SkelBinding>>,
     /// Per curvenet, its bound deformer.
     deformers: Vec<Option<Bound>>,
     /// Per mesh, the curvenets in `deformers` that deform it, in `curvenet:order` then path
@@ -85,19 +110,15 @@ impl Evaluator {
             .into_iter()
             .map(|w| format!("{}: {w}", path.display()))
             .collect();
-        let mut warnings: Vec<String> = scene
-            .meshes
-            .iter()
-            .filter(|m| m.has_blend_shapes)
-            .map(|m| {
-                format!(
-                    "{}: {}: blend shapes are not applied yet; only joint skinning is",
-                    path.display(),
-                    m.path
-                )
-            })
-            .collect();
-        warnings.splice(0..0, composition);
+        let mut warnings = composition;
+        warnings.extend(scene.unskinned.iter().map(|u| {
+            format!(
+                "{}: {}: has joint influences but is not skinned: {}",
+                path.display(),
+                u.path,
+                u.reason
+            )
+        }));
         let deformers = bind_deformers(&mut reader, &scene, path, &mut warnings)?;
         let mesh_deformers = scene
             .meshes
@@ -111,6 +132,8 @@ impl Evaluator {
             })
             .collect();
         Ok(Evaluator {
+            blend_drivers: skinning::blend_drivers(&scene),
+            normal_bindings: skinning::normal_bindings(&scene),
             reader,
             scene,
             anims,
@@ -145,7 +168,11 @@ impl Evaluator {
     /// Prims whose points change over time, in a stable order (meshes, then curvenets).
     pub fn deformed(&self) -> Vec<Deformed> {
         let meshes = (0..self.scene.meshes.len())
-            .filter(|&m| self.scene.meshes[m].binding.is_some() || !self.deformers_on(m).is_empty())
+            .filter(|&m| {
+                self.scene.meshes[m].binding.is_some()
+                    || self.blend_drivers[m].is_some()
+                    || !self.deformers_on(m).is_empty()
+            })
             .map(Deformed::Mesh);
         let nets = (0..self.scene.curvenets.len())
             .filter(|&c| {
@@ -153,7 +180,8 @@ impl Evaluator {
                     || self.scene.adjustments.iter().any(|a| a.curvenet == c)
             })
             .map(Deformed::Curvenet);
-        meshes.chain(nets).collect()
+        let others = (0..self.scene.point_based.len()).map(Deformed::PointBased);
+        meshes.chain(nets).chain(others).collect()
     }
 
     /// The frames to bake when none are given ([`default_frames`]).
@@ -182,7 +210,7 @@ impl Evaluator {
     fn pose(&mut self, s: usize, time: f64) -> Result<SkelPose, UsdError> {
         let skel = &self.scene.skeletons[s];
         let local = match &self.anims[s] {
-            Some((anim, map)) => {
+            Some((anim, map)) if !map.is_empty() => {
                 let pose = self.reader.joint_pose(anim, time)?;
                 map.local_transforms(&skel.skeleton, &pose).map_err(|e| {
                     let prop = match &e {
@@ -198,7 +226,7 @@ impl Evaluator {
                     )
                 })?
             }
-            None if skel.skeleton.rest_local.is_empty() => {
+            _ if skel.skeleton.rest_local.is_empty() => {
                 return Err(UsdError::property(
                     self.reader.file(),
                     &skel.path,
@@ -206,7 +234,7 @@ impl Evaluator {
                     "has no value and no animation is bound, so the skeleton has no pose",
                 ))
             }
-            None => skel.skeleton.rest_local.clone(),
+            _ => skel.skeleton.rest_local.clone(),
         };
         let path = skel.path.clone();
         Ok(SkelPose {
@@ -238,16 +266,7 @@ impl Evaluator {
     ) -> (Vec<Vec3>, DMat4) {
         // Skinned points live in skeleton space; USD stores them in the prim's own space.
         let post = prim_to_world.inverse() * pose.to_world;
-        let mut points = vec![Vec3::ZERO; rest.len()];
-        lbs::skin_points(
-            rest,
-            &binding.geom_bind,
-            &pose.skinning,
-            &post,
-            &binding.influences,
-            &mut points,
-        );
-        (points, post)
+        (skinning::skin_points(rest, binding, pose, &post), post)
     }
 
     fn pose_curvenet(
@@ -337,9 +356,40 @@ impl Evaluator {
                     let (points, normals) = self.deform_mesh(m, &mut poses, &nets, time)?;
                     prims.push((d, points, normals));
                 }
+                Deformed::PointBased(i) => {
+                    let points = self.deform_point_based(i, &mut poses, time)?;
+                    prims.push((d, points, None));
+                }
             }
         }
-        Ok(Frame { time, prims })
+        let mut transforms = Vec::new();
+        for moved in self.moved() {
+            transforms.push((moved, self.transform_at(moved, &mut poses, time)?));
+        }
+        Ok(Frame {
+            time,
+            prims,
+            transforms,
+        })
+    }
+
+    /// Mesh `m`'s points at `time`, when they are animated: what UsdSkel skins then.
+    fn animated_points(&mut self, m: usize, time: f64) -> Result<Vec<Vec3>, UsdError> {
+        let path = &self.scene.meshes[m].path;
+        let points = self.reader.points_at(path, time)?;
+        let n = self.scene.meshes[m].mesh.points.len();
+        if points.len() != n {
+            return Err(UsdError::property(
+                self.reader.file(),
+                path,
+                tokens::POINTS,
+                format!(
+                    "has {} points at time {time} but {n} at its first sample; the topology needs {n}",
+                    points.len()
+                ),
+            ));
+        }
+        Ok(points)
     }
 
     fn deform_mesh(
@@ -355,7 +405,19 @@ impl Evaluator {
         if let Some(s) = self.scene.meshes[m].binding.as_ref().map(|b| b.skeleton) {
             self.skeleton_pose(poses, s, time)?;
         }
+        let animated = match self.scene.meshes[m].points_animated {
+            true => Some(self.animated_points(m, time)?),
+            false => None,
+        };
+        // Blend shapes act on the rest shape, before skinning.
+        let shaped = self.blend_shaped(m, time, animated.as_deref())?;
+        let has_shapes = self.blend_drivers[m].is_some();
         let mesh = &self.scene.meshes[m];
+        let (rest, rest_normals) = match (&shaped, &animated) {
+            (Some((points, normals)), _) => (points, normals.as_ref()),
+            (None, Some(points)) => (points, mesh.normals.as_ref().map(|n| &n.values)),
+            (None, None) => (&mesh.mesh.points, mesh.normals.as_ref().map(|n| &n.values)),
+        };
         let (mut points, mut normals) = match (
             &mesh.binding,
             mesh.binding
@@ -363,22 +425,13 @@ impl Evaluator {
                 .and_then(|b| poses[b.skeleton].as_ref()),
         ) {
             (Some(b), Some(pose)) => {
-                let (points, post) = Self::skin(&mesh.mesh.points, b, pose, &to_world);
-                let normals = mesh.normals.as_ref().map(|n| {
-                    let mut out = vec![Vec3::ZERO; n.values.len()];
-                    lbs::skin_normals(
-                        &n.values,
-                        &b.geom_bind,
-                        &pose.skinning,
-                        &post,
-                        &b.influences,
-                        &mut out,
-                    );
-                    out
-                });
+                let (points, post) = Self::skin(rest, b, pose, &to_world);
+                let normal_binding = self.normal_bindings[m].as_ref().unwrap_or(b);
+                let normals =
+                    rest_normals.map(|n| skinning::skin_normals(n, normal_binding, pose, &post));
                 (points, normals)
             }
-            _ => (mesh.mesh.points.clone(), None),
+            _ => (rest.clone(), rest_normals.filter(|_| has_shapes).cloned()),
         };
         let world_to_mesh = to_world.inverse();
         let deformers = self.deformers_on(m).to_vec();
@@ -416,6 +469,14 @@ impl Evaluator {
             if mesh.left_handed {
                 n.iter_mut().for_each(|v| *v = -*v);
             }
+            if mesh.normals.as_ref().is_some_and(|n| n.face_varying) {
+                n = mesh
+                    .mesh
+                    .face_indices
+                    .iter()
+                    .map(|&p| n[p as usize])
+                    .collect();
+            }
             normals = Some(n);
         }
         if let Some(i) = points.iter().position(|p| !p.is_finite()) {
@@ -448,7 +509,13 @@ pub fn default_frames(reader: &StageReader, scene: &Scene) -> Result<Vec<f64>, U
     let mut lo = f64::INFINITY;
     let mut hi = f64::NEG_INFINITY;
     for a in &scene.animations {
-        for attr in [tokens::TRANSLATIONS, tokens::ROTATIONS, tokens::SCALES] {
+        let attrs = [
+            tokens::TRANSLATIONS,
+            tokens::ROTATIONS,
+            tokens::SCALES,
+            tokens::BLEND_SHAPE_WEIGHTS,
+        ];
+        for attr in attrs {
             for t in reader.sample_times(&a.path, attr)? {
                 lo = lo.min(t);
                 hi = hi.max(t);

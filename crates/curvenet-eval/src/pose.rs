@@ -31,7 +31,7 @@ pub(crate) fn knot_rotation(
 }
 
 /// The nearest rotation to `m` by Gram–Schmidt on its columns (identity when degenerate).
-fn orthonormal(m: DMat3) -> DQuat {
+pub(crate) fn orthonormal(m: DMat3) -> DQuat {
     let x = m.x_axis.normalize_or_zero();
     let y = (m.y_axis - x * x.dot(m.y_axis)).normalize_or_zero();
     if x == DVec3::ZERO || y == DVec3::ZERO {

@@ -214,6 +214,7 @@ fn the_profiled_arm_follows_its_curvenet() {
             match what {
                 Deformed::Mesh(_) => deformed = p,
                 Deformed::Curvenet(_) => posed = p,
+                Deformed::PointBased(_) => unreachable!("the arm has no other point-based prim"),
             }
         }
         let skinned = mesh_points(&mut skin, t);

@@ -24,9 +24,49 @@ pub fn trs(translation: DVec3, rotation: DQuat, scale: DVec3) -> DMat4 {
     DMat4::from_scale_rotation_translation(scale, rotation, translation)
 }
 
+/// USD's interpolation of quaternions between two time samples (`GfSlerp`): along the shorter
+/// arc, linear when the two are within 1e-5 of each other, and never normalised. Authored
+/// quaternions that are not unit length (glTF converters write them) then interpolate to the
+/// rotations UsdSkel poses joints with; a normalising slerp moves points by up to 1e-3 of the
+/// mesh's size between samples.
+pub fn slerp_as_usd(a: DQuat, b: DQuat, t: f64) -> DQuat {
+    let mut cos = a.dot(b);
+    let flip = cos < 0.0;
+    if flip {
+        cos = -cos;
+    }
+    let (s0, mut s1) = if 1.0 - cos > 1e-5 {
+        let theta = cos.acos();
+        let sin = theta.sin();
+        (((1.0 - t) * theta).sin() / sin, (t * theta).sin() / sin)
+    } else {
+        (1.0 - t, t)
+    };
+    if flip {
+        s1 = -s1;
+    }
+    a * s0 + b * s1
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn usd_slerp_follows_the_arc_and_keeps_the_length_it_is_given() {
+        let a = DQuat::IDENTITY;
+        let b = DQuat::from_rotation_x(1.2);
+        let mid = slerp_as_usd(a, b, 0.5);
+        assert!(mid.abs_diff_eq(DQuat::from_rotation_x(0.6), 1e-12));
+        // The shorter arc: -b is the same rotation.
+        assert!(slerp_as_usd(a, -b, 0.5).abs_diff_eq(mid, 1e-12));
+        // Non-unit input stays non-unit, where a normalising slerp would not.
+        let r = 1.003;
+        let near = slerp_as_usd(a * r, DQuat::from_rotation_x(0.004) * r, 0.5);
+        assert!((near.length() - r).abs() < 1e-5, "{}", near.length());
+        assert_eq!(slerp_as_usd(a * r, b * r, 0.0), a * r);
+        assert!(slerp_as_usd(a * r, b * r, 1.0).abs_diff_eq(b * r, 1e-12));
+    }
 
     #[test]
     fn usd_translation_row_maps_to_glam_translation() {

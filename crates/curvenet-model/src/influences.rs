@@ -115,6 +115,27 @@ impl Influences {
     }
 
     /// Whether every point shares one set of influences (constant interpolation).
+    /// The influences of `points[k]` for each `k`: a face-varying primvar's, from its
+    /// face-vertices' points. Rigid influences stay as they are.
+    pub fn gathered(&self, points: &[u32]) -> Influences {
+        if self.rigid {
+            return self.clone();
+        }
+        let mut indices = Vec::with_capacity(points.len() * self.per_point);
+        let mut weights = Vec::with_capacity(points.len() * self.per_point);
+        for &p in points {
+            let (i, w) = self.of_point(p as usize);
+            indices.extend_from_slice(i);
+            weights.extend_from_slice(w);
+        }
+        Influences {
+            indices,
+            weights,
+            per_point: self.per_point,
+            rigid: false,
+        }
+    }
+
     pub fn is_rigid(&self) -> bool {
         self.rigid
     }
@@ -163,6 +184,13 @@ mod tests {
         );
         let e = Influences::new(&[0, 0], &[1.0, f32::NAN], 1, false, 2, None, 2).unwrap_err();
         assert!(matches!(e, InfluenceError::NonFiniteWeight { at: 1, .. }));
+        // Gathered per face-vertex: each takes its point's influences.
+        let two =
+            Influences::new(&[0, 1, 1, 0], &[0.25, 0.75, 0.5, 0.5], 2, false, 2, None, 2).unwrap();
+        let g = two.gathered(&[1, 0, 1]);
+        assert_eq!(g.of_point(0), two.of_point(1));
+        assert_eq!(g.of_point(1), two.of_point(0));
+        assert_eq!(g.of_point(2), two.of_point(1));
         // Indices go through the prim's own joint order.
         let i = Influences::new(&[0, 1], &[1.0; 2], 1, false, 2, Some(&[3, 1]), 4).unwrap();
         assert_eq!(i.of_point(0).0, &[3]);

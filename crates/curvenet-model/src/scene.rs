@@ -1,7 +1,7 @@
 //! The prims of a stage the evaluator works with.
 
 use crate::curvenet::Curvenet;
-use crate::{Influences, Skeleton};
+use crate::{BlendShapes, Influences, Skeleton};
 use curvenet_geom::{PolyMesh, Scheme, SubdivMesh, Tags};
 use glam::{DMat4, Vec3};
 use serde::Serialize;
@@ -48,11 +48,36 @@ pub fn frame_range_problem(start: f64, end: f64) -> Option<String> {
 /// Integer steps from `start` to `end` inclusive (empty for a range [`frame_range_problem`]
 /// refuses).
 pub fn frames_between(start: f64, end: f64) -> Vec<f64> {
-    if frame_range_problem(start, end).is_some() {
+    samples_between(start, end, 1.0)
+}
+
+/// Why `step` cannot sample `start..=end`, if it cannot: it must be a positive number, and the
+/// range must hold no more than [`MAX_FRAMES`] samples.
+pub fn sampling_problem(start: f64, end: f64, step: f64) -> Option<String> {
+    if !(step.is_finite() && step > 0.0) {
+        return Some(format!("step {step} is not a positive number"));
+    }
+    if let Some(problem) = frame_range_problem(start, end) {
+        return Some(problem);
+    }
+    if (end - start) / step >= MAX_FRAMES as f64 {
+        return Some(format!(
+            "step {step} samples {start} .. {end} more than {MAX_FRAMES} times"
+        ));
+    }
+    None
+}
+
+/// `start`, `start + step`, … up to `end` inclusive (a step landing within a millionth of a step
+/// of `end` counts as landing on it): 0.25 gives four samples per time code, as renderers need
+/// for motion blur. Empty for what [`frame_range_problem`] or [`sampling_problem`] refuses.
+pub fn samples_between(start: f64, end: f64, step: f64) -> Vec<f64> {
+    if frame_range_problem(start, end).is_some() || sampling_problem(start, end, step).is_some() {
         return Vec::new();
     }
-    let n = (end - start).floor() as usize;
-    (0..=n).map(|i| start + i as f64).collect()
+    // Multiplied, not accumulated: sample k is exact to one rounding.
+    let n = ((end - start) / step + 1e-6).floor() as usize;
+    (0..=n).map(|k| start + k as f64 * step).collect()
 }
 
 impl MeshPrim {
@@ -73,6 +98,21 @@ pub struct SkelBinding {
     pub skeleton: usize,
     pub influences: Influences,
     pub geom_bind: DMat4,
+    /// `primvars:skel:skinningMethod`.
+    pub method: SkinningMethod,
+    /// The skeleton joints the prim's `skel:joints` names, in its order, when it names any:
+    /// UsdSkel skins such a prim with these joints' transforms only.
+    pub joints: Option<Vec<usize>>,
+}
+
+/// How joint transforms are blended (`primvars:skel:skinningMethod`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SkinningMethod {
+    /// Linear blend skinning, UsdSkel's default.
+    #[default]
+    ClassicLinear,
+    /// Dual-quaternion skinning, with scale and shear blended linearly first.
+    DualQuaternion,
 }
 
 #[derive(Clone, Debug)]
@@ -90,9 +130,11 @@ pub struct MeshPrim {
     /// point the other way.
     pub left_handed: bool,
     pub binding: Option<SkelBinding>,
-    /// `skel:blendShapes` is authored: UsdSkel would apply blend shapes, which the evaluator
-    /// does not do yet.
-    pub has_blend_shapes: bool,
+    /// `points` has time samples: the mesh is skinned (and deformed) from its points at each
+    /// time, `mesh.points` holding the earliest sample.
+    pub points_animated: bool,
+    /// The blend shapes UsdSkel applies to the rest points (and normals) before skinning.
+    pub blend_shapes: Option<BlendShapes>,
 }
 
 #[derive(Clone, Debug)]
@@ -100,6 +142,9 @@ pub struct NormalsPrimvar {
     /// The attribute's name, e.g. `primvars:normals`.
     pub name: String,
     pub values: Vec<Vec3>,
+    /// One normal per face-vertex (`faceVarying`, in `faceVertexIndices` order) rather than one
+    /// per point.
+    pub face_varying: bool,
 }
 
 #[derive(Clone, Debug)]
@@ -114,6 +159,8 @@ pub struct SkeletonPrim {
 pub struct AnimationPrim {
     pub path: String,
     pub joints: Vec<String>,
+    /// `blendShapes`: the names of the shapes its `blendShapeWeights` drive.
+    pub blend_shapes: Vec<String>,
 }
 
 #[derive(Clone, Debug)]
@@ -148,6 +195,40 @@ pub struct Scene {
     pub animations: Vec<AnimationPrim>,
     pub curvenets: Vec<CurvenetPrim>,
     pub adjustments: Vec<AdjustmentPrim>,
+    /// Other point-based prims UsdSkel skins.
+    pub point_based: Vec<PointBasedPrim>,
+    /// Prims UsdSkel moves rigidly, by their transform.
+    pub rigid: Vec<RigidPrim>,
+    /// Prims with joint influences that UsdSkel does not skin: left at rest, with a warning.
+    pub unskinned: Vec<Unskinned>,
+}
+
+/// A point-based prim besides meshes and curvenets (BasisCurves, NurbsCurves, Points, ...) that
+/// UsdSkel skins: its points follow its binding.
+#[derive(Clone, Debug)]
+pub struct PointBasedPrim {
+    pub path: String,
+    /// The rest points, in the prim's space (the earliest sample when they are animated).
+    pub points: Vec<Vec3>,
+    /// `points` has time samples: UsdSkel skins the points at each time.
+    pub points_animated: bool,
+    pub binding: SkelBinding,
+}
+
+/// A prim UsdSkel moves as a whole: a boundable prim that is not point-based (Sphere, Cube, ...)
+/// with constant influences. A bake writes its transform.
+#[derive(Clone, Debug)]
+pub struct RigidPrim {
+    pub path: String,
+    pub binding: SkelBinding,
+}
+
+/// A prim with joint influences that UsdSkel leaves alone, and why (one clause, e.g. "it is not
+/// under a SkelRoot").
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Unskinned {
+    pub path: String,
+    pub reason: String,
 }
 
 impl Scene {
@@ -167,6 +248,25 @@ impl Scene {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sub_frame_samples_land_on_every_step_and_the_end() {
+        assert_eq!(
+            samples_between(1.0, 2.0, 0.25),
+            vec![1.0, 1.25, 1.5, 1.75, 2.0]
+        );
+        // 0.1 is not exact in binary; the end is still sampled once.
+        let tenths = samples_between(0.0, 1.0, 0.1);
+        assert_eq!(tenths.len(), 11);
+        assert!((tenths[10] - 1.0).abs() < 1e-12);
+        assert_eq!(samples_between(0.0, 1.0, 0.4), vec![0.0, 0.4, 0.8]);
+        assert!(samples_between(0.0, 1.0, 0.0).is_empty());
+        assert!(sampling_problem(0.0, 1.0, -1.0).is_some());
+        assert!(
+            sampling_problem(0.0, 1.0e5, 1e-3).is_some(),
+            "a hundred million samples"
+        );
+    }
 
     #[test]
     fn frame_lists_are_inclusive() {

@@ -164,6 +164,11 @@ impl AnimMap {
         })
     }
 
+    /// Whether the animation drives no joint (UsdSkel then poses the skeleton at rest).
+    pub fn is_empty(&self) -> bool {
+        self.anim_len == 0
+    }
+
     /// Joint-local transforms in skeleton order for one frame of the animation.
     pub fn local_transforms(
         &self,

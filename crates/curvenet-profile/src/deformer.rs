@@ -480,23 +480,7 @@ impl ProfileDeformer {
                 expected: rest.positions.len(),
             });
         }
-        let tangents_posed = sample_tangents(&self.sampling, posed_samples);
-        let normal_at = |p: DVec3| -> Option<DVec3> {
-            let k = posed_samples.iter().position(|q| *q == p)?;
-            let (n, tr, tp) = (rest.normals[k], rest.tangents[k], tangents_posed[k]);
-            if tr == DVec3::ZERO || tp == DVec3::ZERO {
-                return Some(n);
-            }
-            Some(smallest_rotation(tr, tp) * n).filter(|n| n.is_finite())
-        };
-        let posed = frames::frames_near(
-            &self.topology,
-            &self.sampling,
-            posed_samples,
-            normal_at,
-            &rest.frames,
-        )
-        .map_err(ProfileError::Frames)?;
+        let posed = self.posed_frames(rest, posed_samples)?;
         let gradients = frames::gradients(&rest.frames, &posed).map_err(ProfileError::Frames)?;
         if gradients.len() != rest.offsets.len() {
             return Err(ProfileError::InputLength {
@@ -516,6 +500,53 @@ impl ProfileDeformer {
             x_c.push(*q + *right * *offset);
         }
         Ok((f_c, x_c))
+    }
+
+    /// The frames of the posed samples, measured against `rest` (the torsion branch nearest
+    /// its, and surface normals turned from its where a curve needs one).
+    fn posed_frames(
+        &self,
+        rest: &RestState,
+        posed_samples: &[DVec3],
+    ) -> Result<Frames, ProfileError> {
+        let tangents_posed = sample_tangents(&self.sampling, posed_samples);
+        let normal_at = |p: DVec3| -> Option<DVec3> {
+            let k = posed_samples.iter().position(|q| *q == p)?;
+            let (n, tr, tp) = (rest.normals[k], rest.tangents[k], tangents_posed[k]);
+            if tr == DVec3::ZERO || tp == DVec3::ZERO {
+                return Some(n);
+            }
+            Some(smallest_rotation(tr, tp) * n).filter(|n| n.is_finite())
+        };
+        frames::frames_near(
+            &self.topology,
+            &self.sampling,
+            posed_samples,
+            normal_at,
+            &rest.frames,
+        )
+        .map_err(ProfileError::Frames)
+    }
+
+    /// What a frame's constraints are built from, for showing how the deformer sees a pose
+    /// (the per-side frames at the samples): the posed sample positions and their frames, as
+    /// [`ProfileDeformer::deform_layered`] computes them for the same arguments (`layer`:
+    /// `incoming` and the rest pose; `None` as [`ProfileDeformer::deform`]).
+    pub fn pose_frames(
+        &self,
+        posed_pool: &[Vec3],
+        layer: Option<(&[Vec3], RestMode)>,
+    ) -> Result<(Vec<DVec3>, Frames), ProfileError> {
+        let posed = self.posed_samples(posed_pool)?;
+        let warped = match layer {
+            Some((incoming, RestMode::Preceding)) => {
+                self.check_frame(self.num_vertices, Some(incoming))?;
+                Some(self.warped_rest(&self.welded(incoming))?)
+            }
+            _ => None,
+        };
+        let frames = self.posed_frames(warped.as_ref().unwrap_or(&self.rest), &posed)?;
+        Ok((posed, frames))
     }
 
     /// The rest state of a frame whose incoming mesh has vertex positions `incoming`: the bound

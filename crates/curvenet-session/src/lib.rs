@@ -8,13 +8,20 @@
 //! Positions users type (stroke ends, slide offsets, mirror planes) are in world space, as a
 //! viewport shows them.
 //!
+//! Animators' adjustments ([`Op::Adjust`]) are keyed in a second layer, the animation layer
+//! ([`Session::with_anim_layer`]); without one, an adjust is refused ([`NO_ANIM_LAYER`]) rather
+//! than written into the rig layer, since layering keeps rigging and animation apart.
+//!
 //! Every face (CLI verbs, editor, Python) builds an [`Op`] and calls [`Session::apply`]. The
 //! session keeps what it stored, so a later [`Session::load`] continues from the edit, and
 //! [`Session::pending_layers`] hands the unsaved layers to readers that preview them
 //! (`StageReader::open_with_overrides`, `Evaluator::open_with_overrides`).
 
+mod anim;
 mod op;
 mod session;
 
+pub use anim::NO_ANIM_LAYER;
+pub use curvenet_usd::anim::AdjustValues;
 pub use op::{NetCounts, Op, OpDetail, OpOutcome, SplitPoint};
 pub use session::{EditError, Loaded, Session};

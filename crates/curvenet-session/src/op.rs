@@ -4,8 +4,11 @@
 
 use crate::session::{EditError, Loaded, Session};
 use curvenet_author::{AuthorError, Options, Plane, SplitAt};
-use curvenet_model::Basis;
-use glam::Vec3;
+use curvenet_model::{Basis, Param, ParamValue};
+use curvenet_usd::anim::{AdjustOp, AdjustValues};
+use curvenet_usd::settings;
+use curvenet_usd::tokens::param_property;
+use glam::{DVec3, Vec3};
 use serde_json::{json, Value};
 
 /// Where [`Op::Split`] cuts a spline.
@@ -81,6 +84,25 @@ pub enum Op {
         knots: Vec<u32>,
         joints: Vec<String>,
     },
+    /// Authors settings (`curvenet:envelope`, `curvenet:wire:scale`, ...), each checked as a
+    /// stage's reader checks it; later values of one setting win.
+    Set {
+        curvenet: String,
+        values: Vec<(Param, ParamValue)>,
+    },
+    /// Keys the animator's adjustment of `knot` at stage time `time` in the animation layer
+    /// ([`Session::with_anim_layer`]): the given ops get a sample there, in the knot's frame as
+    /// the evaluator applies them (`curvenet_eval::KnotFrame` converts a world drag). The
+    /// knot's `CurvenetAdjustment` is made on first use.
+    Adjust {
+        curvenet: String,
+        knot: u32,
+        time: f64,
+        translate: Option<DVec3>,
+        /// Euler degrees about X, then Y, then Z (`xformOp:rotateXYZ`).
+        rotate: Option<DVec3>,
+        scale: Option<DVec3>,
+    },
 }
 
 impl Op {
@@ -97,7 +119,9 @@ impl Op {
             | Op::Slide { curvenet, .. }
             | Op::Mirror { curvenet, .. }
             | Op::Bind { curvenet, .. }
-            | Op::Unbind { curvenet, .. } => curvenet,
+            | Op::Unbind { curvenet, .. }
+            | Op::Set { curvenet, .. }
+            | Op::Adjust { curvenet, .. } => curvenet,
         }
     }
 }
@@ -135,6 +159,18 @@ pub enum OpDetail {
     },
     Unbound {
         knots: Vec<u32>,
+    },
+    /// The settings authored, in the order they are written.
+    Set {
+        values: Vec<(Param, ParamValue)>,
+    },
+    /// `prim` (new when `created`) has samples of `values` at `time`.
+    Adjusted {
+        prim: String,
+        knot: u32,
+        time: f64,
+        created: bool,
+        values: AdjustValues,
     },
 }
 
@@ -174,6 +210,25 @@ impl OpOutcome {
             OpDetail::Mirrored { pairs } => json!({"pairs": pairs}),
             OpDetail::Bound { knots, joints } => json!({"bound": knots, "joints": joints}),
             OpDetail::Unbound { knots } => json!({"unbound": knots}),
+            OpDetail::Set { values } => {
+                let set: serde_json::Map<String, Value> = values
+                    .iter()
+                    .map(|(p, v)| (param_property(*p).to_string(), settings::to_json(v)))
+                    .collect();
+                json!({ "set": set })
+            }
+            OpDetail::Adjusted {
+                prim,
+                knot,
+                time,
+                created,
+                values,
+            } => {
+                let v = |op| values.get(op).map(|v: DVec3| v.to_array());
+                json!({"adjusted": prim, "knot": knot, "time": time, "created": created,
+                    "translate": v(AdjustOp::Translate), "rotate": v(AdjustOp::Rotate),
+                    "scale": v(AdjustOp::Scale)})
+            }
         };
         if let (Some(c), Some(obj)) = (self.counts, v.as_object_mut()) {
             obj.insert("splines".into(), json!(c.splines));
@@ -198,6 +253,34 @@ impl Session {
     /// Applies `op` and authors the result into the edit layer (in memory; [`Session::save`]
     /// writes it). On error nothing has changed, in the layer or in the session.
     pub fn apply(&mut self, op: &Op) -> Result<OpOutcome, EditError> {
+        if let Op::Adjust {
+            curvenet,
+            knot,
+            time,
+            translate,
+            rotate,
+            scale,
+        } = op
+        {
+            let values = AdjustValues {
+                translate: *translate,
+                rotate: *rotate,
+                scale: *scale,
+            };
+            let detail = self.adjust(curvenet, *knot, *time, &values)?;
+            return Ok(OpOutcome {
+                curvenet: curvenet.clone(),
+                detail,
+                counts: None,
+            });
+        }
+        let outcome = self.apply_rig(op)?;
+        self.rig_edited = true;
+        Ok(outcome)
+    }
+
+    /// [`Session::apply`] for the operations that edit the rig layer.
+    fn apply_rig(&mut self, op: &Op) -> Result<OpOutcome, EditError> {
         let curvenet = op.curvenet().to_string();
         match op {
             Op::Delete { .. } => {
@@ -236,7 +319,7 @@ impl Session {
             }
             _ => {
                 let (mut loaded, was_edited) = self.take_edited(&curvenet)?;
-                let before = loaded.net.clone();
+                let before = (loaded.net.clone(), loaded.settings.clone());
                 let result = edit(&mut loaded, op, self.stage_path());
                 let result = match result {
                     Ok(detail) => {
@@ -254,7 +337,7 @@ impl Session {
                     Err(e) => Err(e),
                 };
                 if result.is_err() && was_edited {
-                    loaded.net = before;
+                    (loaded.net, loaded.settings) = before;
                     self.put_back(loaded);
                 }
                 result
@@ -368,11 +451,49 @@ fn edit(loaded: &mut Loaded, op: &Op, stage: &std::path::Path) -> Result<OpDetai
                 knots: knots.clone(),
             }
         }
-        Op::Create { .. } | Op::Delete { .. } => {
+        Op::Set { values, .. } => set(loaded, values, stage)?,
+        Op::Create { .. } | Op::Delete { .. } | Op::Adjust { .. } => {
             return Err(EditError::Other {
                 file: stage.to_path_buf(),
-                message: "internal: create and delete are not curvenet edits".into(),
+                message: "internal: create, delete and adjust are not curvenet edits".into(),
             })
         }
     })
+}
+
+/// [`Op::Set`]: the settings applied to the curvenet and checked together, as a stage's reader
+/// checks them, so the layer written always reads; remembered for every later store.
+fn set(
+    loaded: &mut Loaded,
+    values: &[(Param, ParamValue)],
+    stage: &std::path::Path,
+) -> Result<OpDetail, EditError> {
+    let refused = |p: Param, message: String| EditError::Other {
+        file: stage.to_path_buf(),
+        message: format!("{}.{}: {message}", loaded.path, param_property(p)),
+    };
+    if values.is_empty() {
+        return Err(EditError::Other {
+            file: stage.to_path_buf(),
+            message: format!("{}: set needs at least one NAME=VALUE", loaded.path),
+        });
+    }
+    let (mut net, influences, widths) = loaded.net.clone().into_parts();
+    for (p, v) in values {
+        net.set_setting(*p, v.clone())
+            .map_err(|e| refused(*p, e.message))?;
+    }
+    net.validate().map_err(|e| refused(e.param, e.message))?;
+    loaded.net = curvenet_author::BoundCurvenet::from_parts(net, influences, widths)
+        .map_err(|e| loaded.author_error(stage, e))?;
+    for (p, v) in values {
+        loaded.settings.insert(*p, v.clone());
+    }
+    let mut written: Vec<(Param, ParamValue)> = loaded
+        .settings
+        .iter()
+        .map(|(p, v)| (*p, v.clone()))
+        .collect();
+    written.retain(|(p, _)| values.iter().any(|(q, _)| q == p));
+    Ok(OpDetail::Set { values: written })
 }

@@ -1,6 +1,6 @@
 use curvenet_author::{AuthorError, BoundCurvenet, PointInfluences};
 use curvenet_geom::Surface;
-use curvenet_model::{Basis, Scene};
+use curvenet_model::{Basis, Param, ParamValue, Scene};
 use curvenet_usd::rig::{BindingSpec, CurvenetSpec, RigLayer};
 use curvenet_usd::tokens::{self, UsdToken};
 use curvenet_usd::{StageReader, UsdError};
@@ -42,6 +42,8 @@ pub struct Loaded {
     pub deformer: Option<String>,
     /// A rest pose to author (`projection` | `preceding`); `None` leaves it as it is.
     pub rest_pose: Option<String>,
+    /// Settings to author ([`crate::Op::Set`]), by parameter.
+    pub settings: BTreeMap<Param, ParamValue>,
     was_bound: bool,
 }
 
@@ -69,7 +71,7 @@ impl Loaded {
 
 pub struct Session {
     stage: PathBuf,
-    reader: StageReader,
+    pub(crate) reader: StageReader,
     scene: Scene,
     layer: RigLayer,
     /// The edit layer is not in the stage's layer stack yet: sublayer it into the root on save.
@@ -83,37 +85,46 @@ pub struct Session {
     edited: BTreeMap<String, Loaded>,
     /// Curvenets deleted in this session, which the stage as opened still shows.
     deleted: BTreeSet<String>,
+    /// The root layer's text with the edit layer sublayered, made once: no edit changes it,
+    /// and a root holding a character's meshes is megabytes of text.
+    pub(crate) pending_root: std::cell::OnceCell<String>,
+    /// The animation layer adjustments are keyed in, if the session was given one.
+    pub(crate) anim: Option<crate::anim::AnimEdit>,
+    /// Whether a rig operation was applied: with an animation layer, saving writes the rig
+    /// layer only then.
+    pub(crate) rig_edited: bool,
+    /// Layers read from this text instead of their files ([`Session::open_with_overrides`]).
+    overrides: Vec<(PathBuf, String)>,
 }
 
 impl Session {
     /// Opens `stage` and the layer edits go to: `layer`, or the stage's root layer.
     pub fn open(stage: &Path, layer: Option<&Path>) -> Result<Session, EditError> {
-        let mut reader = StageReader::open(stage)?;
+        Session::open_with_overrides(stage, layer, &[])
+    }
+
+    /// [`Session::open`] with the layers in `overrides` (file path, usda text) read from that
+    /// text instead of their files, the edit layer and the animation layer included: an editor
+    /// that saved can rebuild the session it started from (its undo replays from there).
+    pub fn open_with_overrides(
+        stage: &Path,
+        layer: Option<&Path>,
+        overrides: &[(PathBuf, String)],
+    ) -> Result<Session, EditError> {
+        let mut reader = StageReader::open_with_overrides(stage, overrides)?;
         let scene = reader.read_scene()?;
         let target = layer
             .map(Path::to_path_buf)
             .unwrap_or_else(|| stage.to_path_buf());
-        let in_stack = layer_in_stack(&reader, &target);
-        let sublayer_into_root = if in_stack {
-            None
-        } else {
-            let root_dir = stage.parent().unwrap_or(Path::new("."));
-            let dir = if root_dir.as_os_str().is_empty() {
-                Path::new(".")
-            } else {
-                root_dir
-            };
-            // The one relative-path policy of the USD edge, as bakes use for their sublayer.
-            Some(
-                curvenet_usd::layer::relative_path(&target, dir)
-                    .unwrap_or_else(|_| target.display().to_string()),
-            )
-        };
-        let layer = RigLayer::open_or_create(&target)?;
-        let original_text = if layer.was_created() {
-            String::new()
-        } else {
-            layer.to_text()?
+        let sublayer_into_root = sublayer_entry(&reader, stage, &target);
+        let mut layer = RigLayer::open_or_create(&target)?;
+        let original_text = match overridden(overrides, &target) {
+            Some(text) => {
+                layer.restore(text)?;
+                text.to_string()
+            }
+            None if layer.was_created() => String::new(),
+            None => layer.to_text()?,
         };
         Ok(Session {
             original_text,
@@ -125,7 +136,32 @@ impl Session {
             warnings: Vec::new(),
             edited: BTreeMap::new(),
             deleted: BTreeSet::new(),
+            pending_root: std::cell::OnceCell::new(),
+            anim: None,
+            rig_edited: false,
+            overrides: overrides.to_vec(),
         })
+    }
+
+    /// The text `path` is read from instead of its file, if the session was opened so.
+    pub(crate) fn overridden(&self, path: &Path) -> Option<&str> {
+        overridden(&self.overrides, path)
+    }
+
+    /// Takes `rig` (and `anim`) as the edit layer's (and the animation layer's) text on disk,
+    /// for [`Session::pending_diff`]: after an editor saved, a session rebuilt from the files as
+    /// they were before shows what a new save would change.
+    pub fn rebase(&mut self, rig: &str, anim: Option<&str>) {
+        self.original_text = rig.to_string();
+        if let (Some(a), Some(text)) = (self.anim.as_mut(), anim) {
+            a.original_text = text.to_string();
+        }
+    }
+
+    /// How the stage's root layer would name `target` as a sublayer, when it is not in the
+    /// layer stack yet.
+    pub(crate) fn sublayer_entry(&self, target: &Path) -> Option<String> {
+        sublayer_entry(&self.reader, &self.stage, target)
     }
 
     /// The warnings gathered so far (each once), leaving none.
@@ -161,8 +197,11 @@ impl Session {
     }
 
     fn world_to_local(&mut self, prim: &str) -> Result<DMat4, EditError> {
-        // A curvenet not yet defined sits under its parent's transform.
-        let owner = if self.scene.curvenets.iter().any(|c| c.path == prim) {
+        // A curvenet not yet defined (or deleted in this session) sits under its parent's
+        // transform.
+        let exists =
+            !self.deleted.contains(prim) && self.scene.curvenets.iter().any(|c| c.path == prim);
+        let owner = if exists {
             prim.to_string()
         } else {
             match prim.rsplit_once('/') {
@@ -172,6 +211,36 @@ impl Session {
         };
         let start = self.scene.time.start;
         Ok(self.reader.local_to_world(&owner, start)?.inverse())
+    }
+
+    /// Refuses a curvenet whose knots are (or, on a skinned mesh, will be) bound to joints in a
+    /// place where UsdSkel would not skin it: renderers running UsdSkel would leave it at rest.
+    fn check_placement(&self, curvenet: &str, mesh: &str) -> Result<(), EditError> {
+        let Some(reason) = self.reader.unskinnable_place(curvenet) else {
+            return Ok(());
+        };
+        let root = self
+            .scene
+            .meshes
+            .iter()
+            .find(|m| m.path == mesh)
+            .and_then(|_| {
+                let mut at = mesh;
+                while let Some((parent, _)) = at.rsplit_once('/') {
+                    if self.reader.unskinnable_place(parent).is_some() {
+                        break;
+                    }
+                    at = parent;
+                }
+                (at != mesh).then(|| at.to_string())
+            });
+        let hint = match root {
+            Some(root) => format!("; create it under {root}, as {mesh} is"),
+            None => String::new(),
+        };
+        Err(self.err(format!(
+            "{curvenet}: UsdSkel would not skin a curvenet here: {reason}{hint}"
+        )))
     }
 
     /// The skeleton (index into the scene's) that skins `mesh`, if any.
@@ -302,6 +371,7 @@ impl Session {
             exists: true,
             deformer: None,
             rest_pose: None,
+            settings: BTreeMap::new(),
             was_bound: c.binding.is_some(),
         })
     }
@@ -322,16 +392,26 @@ impl Session {
         mesh: &str,
         basis: Basis,
     ) -> Result<Loaded, EditError> {
-        // One deleted in this session stays refused while the stage as opened has it.
+        // One deleted in this session may be made anew, unless another layer still defines it:
+        // the stage as saving would leave it answers for that one.
+        let deleted = self.deleted.contains(curvenet);
         let stored = self.edited.contains_key(curvenet);
-        if stored || self.scene.curvenets.iter().any(|c| c.path == curvenet) {
+        if stored || (!deleted && self.scene.curvenets.iter().any(|c| c.path == curvenet)) {
             return Err(self.err(format!("{curvenet}: a curvenet already exists there")));
         }
-        if self.reader.is_defined(curvenet) {
+        let defined = match deleted {
+            true => StageReader::open_with_overrides(&self.stage, &self.pending_layers()?)?
+                .is_defined(curvenet),
+            false => self.reader.is_defined(curvenet),
+        };
+        if defined {
             return Err(self.err(format!("{curvenet}: a prim already exists there")));
         }
         let (surface, world_to_local) = self.surface(mesh, curvenet)?;
         let skel = self.mesh_skeleton(mesh);
+        if skel.is_some() {
+            self.check_placement(curvenet, mesh)?;
+        }
         let joints = skel
             .map(|s| self.scene.skeletons[s].skeleton.joints.clone())
             .unwrap_or_default();
@@ -346,6 +426,7 @@ impl Session {
             exists: false,
             deformer: None,
             rest_pose: None,
+            settings: BTreeMap::new(),
             was_bound: false,
         })
     }
@@ -389,9 +470,13 @@ impl Session {
                     loaded.path
                 ))
             })?;
+            self.check_placement(&loaded.path, &loaded.mesh)?;
+            let start = self.scene.time.start;
+            let skel_to_world = self.reader.local_to_world(&skeleton, start)?;
             let packed = bindings.to_packed();
             let (indices, weights) = packed.arrays();
             Some(Some(BindingSpec {
+                geom_bind: skel_to_world.inverse() * loaded.world_to_local.inverse(),
                 skeleton,
                 joints: bindings.joints.clone(),
                 element_size: packed.per_point(),
@@ -417,6 +502,11 @@ impl Session {
             deformer: loaded.deformer.clone(),
             rest_pose: loaded.rest_pose.clone(),
             binding,
+            settings: loaded
+                .settings
+                .iter()
+                .map(|(p, v)| (*p, v.clone()))
+                .collect(),
         };
         self.layer
             .write_curvenet(&loaded.path, &spec, !loaded.exists)?;
@@ -439,10 +529,30 @@ impl Session {
     /// the edit layer is new to it. Each as (file path, usda text).
     pub fn pending_layers(&self) -> Result<Vec<(PathBuf, String)>, EditError> {
         let mut layers = vec![(self.layer.path().to_path_buf(), self.layer.to_text()?)];
-        if let Some(sub) = &self.sublayer_into_root {
-            let mut root = RigLayer::open_or_create(&self.stage)?;
-            root.add_sublayer(sub)?;
-            layers.push((self.stage.clone(), root.to_text()?));
+        if let Some(a) = &self.anim {
+            layers.push((a.layer.path().to_path_buf(), a.layer.to_text()?));
+        }
+        // Both new layers are read as sublayered, whether or not they were edited yet: an
+        // unedited one adds nothing to the stage.
+        let anim_sub = self
+            .anim
+            .as_ref()
+            .and_then(|a| a.sublayer_into_root.as_ref());
+        let subs: Vec<&String> = self.sublayer_into_root.iter().chain(anim_sub).collect();
+        if !subs.is_empty() {
+            let text = match self.pending_root.get() {
+                Some(t) => t.clone(),
+                None => {
+                    let mut root = RigLayer::open_or_create(&self.stage)?;
+                    for sub in subs {
+                        root.add_sublayer(sub)?;
+                    }
+                    let text = root.to_text()?;
+                    let _ = self.pending_root.set(text.clone());
+                    text
+                }
+            };
+            layers.push((self.stage.clone(), text));
         }
         Ok(layers)
     }
@@ -452,32 +562,101 @@ impl Session {
         Ok(self.layer.to_text()?)
     }
 
-    /// What saving would change in the edit layer, as a unified diff of its text.
+    /// What saving would change in the edit layer (and the animation layer), as a unified
+    /// diff of their text.
     pub fn pending_diff(&self) -> Result<String, EditError> {
-        let after = self.layer.to_text()?;
-        let diff = similar::TextDiff::from_lines(&self.original_text, &after);
-        let name = self.layer.path().display().to_string();
-        Ok(diff
-            .unified_diff()
-            .context_radius(2)
-            .header(&name, &name)
-            .to_string())
+        let mut out = text_diff(
+            &self.original_text,
+            &self.layer.to_text()?,
+            self.layer.path(),
+        );
+        // A new animation layer nothing was keyed in is not written, so it is no change.
+        if let Some(a) = self.anim.as_ref().filter(|a| a.unsaved()) {
+            out += &text_diff(&a.original_text, &a.layer.to_text()?, a.layer.path());
+        }
+        Ok(out)
     }
 
     /// Writes the edit layer (atomically) and, if it is new to the stage, sublayers it into the
-    /// stage's root layer.
+    /// stage's root layer; the same for the animation layer once something was keyed in it.
+    /// With an animation layer, the rig layer is written only if a rig operation was applied.
     pub fn save(&mut self) -> Result<Vec<PathBuf>, EditError> {
-        let mut written = vec![self.layer.path().to_path_buf()];
-        self.layer.save()?;
-        if let Some(sub) = self.sublayer_into_root.take() {
+        let mut written = Vec::new();
+        let mut subs = Vec::new();
+        // With an animation layer, a session that only keyed leaves the rig layer's file alone
+        // (unless it differs from the file, as after an editor's undo past a save).
+        let rig_differs =
+            !self.original_text.is_empty() && self.layer.to_text()? != self.original_text;
+        if self.rig_edited || self.anim.is_none() || rig_differs {
+            self.layer.save()?;
+            written.push(self.layer.path().to_path_buf());
+            subs.extend(self.sublayer_into_root.take());
+        }
+        if let Some(a) = self.anim.as_mut().filter(|a| a.unsaved()) {
+            a.layer.save()?;
+            written.push(a.layer.path().to_path_buf());
+            subs.extend(a.sublayer_into_root.take());
+        }
+        if !subs.is_empty() {
             let mut root = RigLayer::open_or_create(&self.stage)?;
-            if root.add_sublayer(&sub)? {
+            let mut added = false;
+            for sub in &subs {
+                added |= root.add_sublayer(sub)?;
+            }
+            if added {
                 root.save()?;
                 written.push(self.stage.clone());
             }
         }
         Ok(written)
     }
+}
+
+fn text_diff(before: &str, after: &str, path: &Path) -> String {
+    let name = path.display().to_string();
+    similar::TextDiff::from_lines(before, after)
+        .unified_diff()
+        .context_radius(2)
+        .header(&name, &name)
+        .to_string()
+}
+
+/// The sublayer asset path by which `stage`'s root layer would name `target`, unless `target`
+/// is in the stage's layer stack already.
+fn sublayer_entry(reader: &StageReader, stage: &Path, target: &Path) -> Option<String> {
+    if layer_in_stack(reader, target) {
+        return None;
+    }
+    let root_dir = stage.parent().unwrap_or(Path::new("."));
+    let dir = if root_dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        root_dir
+    };
+    // The one relative-path policy of the USD edge, as bakes use for their sublayer.
+    Some(
+        curvenet_usd::layer::relative_path(target, dir)
+            .unwrap_or_else(|_| target.display().to_string()),
+    )
+}
+
+/// Whether `a` and `b` name the same file (which need not exist yet).
+fn overridden<'a>(overrides: &'a [(PathBuf, String)], path: &Path) -> Option<&'a str> {
+    overrides
+        .iter()
+        .find(|(p, _)| same_file(p, path))
+        .map(|(_, t)| t.as_str())
+}
+
+pub(crate) fn same_file(a: &Path, b: &Path) -> bool {
+    let norm = |p: &Path| {
+        std::fs::canonicalize(p).ok().or_else(|| {
+            let parent = p.parent().filter(|d| !d.as_os_str().is_empty());
+            let dir = std::fs::canonicalize(parent.unwrap_or(Path::new("."))).ok()?;
+            Some(dir.join(p.file_name()?))
+        })
+    };
+    norm(a).is_some_and(|x| norm(b).is_some_and(|y| x == y))
 }
 
 fn layer_in_stack(reader: &StageReader, target: &Path) -> bool {

@@ -2,10 +2,11 @@
 //! and until it is saved (a dry run) nothing on disk changes at all.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may panic: that is a failed test
 
+use curvenet_eval::{Deformed, Evaluator};
 use curvenet_model::Basis;
 use curvenet_session::{Op, Session};
 use curvenet_usd::StageReader;
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -209,4 +210,180 @@ fn the_pending_layers_compose_as_the_saved_stage_would() {
     );
     session.save().unwrap();
     assert_eq!(point(&mut StageReader::open(&shot).unwrap()), previewed);
+}
+
+fn adjust(knot: u32, time: f64, translate: Option<DVec3>) -> Op {
+    Op::Adjust {
+        curvenet: "/Arm/ElbowNet".into(),
+        knot,
+        time,
+        translate,
+        rotate: None,
+        scale: None,
+    }
+}
+
+/// The world position of point `i` of the elbow ring, as the evaluator poses it at `time` on
+/// the stage with `pending` layers.
+fn posed_knot(shot: &Path, pending: &[(PathBuf, String)], i: usize, time: f64) -> DVec3 {
+    let mut e = Evaluator::open_with_overrides(shot, pending).unwrap();
+    let c = e
+        .scene()
+        .curvenets
+        .iter()
+        .position(|c| c.path == "/Arm/ElbowNet")
+        .unwrap();
+    let frame = e.evaluate(time).unwrap();
+    let points = frame
+        .prims
+        .iter()
+        .find(|(d, _, _)| *d == Deformed::Curvenet(c))
+        .map(|(_, p, _)| p[i])
+        .unwrap();
+    let to_world = e.reader().local_to_world("/Arm/ElbowNet", time).unwrap();
+    to_world.transform_point3(points.as_dvec3())
+}
+
+#[test]
+fn an_adjust_writes_only_the_animation_layer_and_a_world_drag_moves_the_knot_by_it() {
+    let dir = arm_copy();
+    let shot = dir.path().join("shot.usda");
+    let anim = dir.path().join("anim_shot.usda");
+    let before = snapshot(dir.path());
+    let mut session = Session::open(&shot, None)
+        .unwrap()
+        .with_anim_layer(&anim)
+        .unwrap();
+    let out = session.apply(&adjust(13, 1.0, Some(DVec3::ZERO))).unwrap();
+    assert_eq!(out.to_json()["adjusted"], "/Arm/ElbowNetKnot13Adjust");
+    assert_eq!(out.to_json()["created"], true);
+    // At frame 24 the elbow is bent: the knot's frame is turned, so a world drag is not the
+    // translate it keys, and the knot must still move by exactly the drag.
+    let start = posed_knot(&shot, &session.pending_layers().unwrap(), 13, 24.0);
+    let drag = DVec3::new(0.0, 0.08, 0.03);
+    let mut e = Evaluator::open_with_overrides(&shot, &session.pending_layers().unwrap()).unwrap();
+    let frame = e.knot_frame("/Arm/ElbowNet", 13, 24.0).unwrap();
+    assert!(
+        frame.rotation.angle_between(glam::DQuat::IDENTITY) > 0.5,
+        "{frame:?}"
+    );
+    let key = frame.drag_key(Some(drag), None);
+    let local = key.translate.unwrap();
+    assert!(
+        (local - drag).length() > 0.01,
+        "the frame turns the drag: {local}"
+    );
+    let out = session.apply(&adjust(13, 24.0, Some(local))).unwrap();
+    assert_eq!(out.to_json()["created"], false);
+    let moved = posed_knot(&shot, &session.pending_layers().unwrap(), 13, 24.0);
+    assert!((moved - start - drag).length() < 1e-5, "{start} -> {moved}");
+    // Nothing on disk until save; then the animation layer and the root that sublayers it.
+    assert_eq!(
+        changed(&before, &snapshot(dir.path())),
+        Vec::<String>::new()
+    );
+    let written = session.save().unwrap();
+    assert_eq!(written.len(), 2, "{written:?}");
+    assert_eq!(
+        changed(&before, &snapshot(dir.path())),
+        ["anim_shot.usda", "shot.usda"]
+    );
+    let reader = StageReader::open(&shot).unwrap();
+    let prim = "/Arm/ElbowNetKnot13Adjust";
+    assert_eq!(
+        reader.sample_times(prim, "xformOp:translate").unwrap(),
+        [1.0, 24.0]
+    );
+    assert!((posed_knot(&shot, &[], 13, 24.0) - moved).length() < 1e-6);
+}
+
+#[test]
+fn a_key_on_an_adjustment_the_animation_layer_has_adds_a_sample() {
+    let dir = arm_copy();
+    let shot = dir.path().join("shot_wire.usda");
+    let mut session = Session::open(&shot, None)
+        .unwrap()
+        .with_anim_layer(&dir.path().join("anim_wire.usda"))
+        .unwrap();
+    let out = session
+        .apply(&adjust(0, 30.0, Some(DVec3::new(0.0, 0.05, 0.0))))
+        .unwrap();
+    assert_eq!(out.to_json()["adjusted"], "/Arm/ElbowTopAdjust");
+    session.save().unwrap();
+    let reader = StageReader::open(&shot).unwrap();
+    let times = reader
+        .sample_times("/Arm/ElbowTopAdjust", "xformOp:translate")
+        .unwrap();
+    assert_eq!(times, [1.0, 24.0, 30.0, 48.0]);
+}
+
+#[test]
+fn refused_adjusts_say_why_in_one_line_and_change_nothing() {
+    let dir = arm_copy();
+    let shot = dir.path().join("shot_wire.usda");
+    let no_anim = Session::open(&shot, None)
+        .unwrap()
+        .apply(&adjust(13, 1.0, Some(DVec3::X)))
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        no_anim.ends_with(curvenet_session::NO_ANIM_LAYER),
+        "{no_anim}"
+    );
+    // anim.usda is weaker than anim_wire.usda, which keys knot 0's translate.
+    let mut session = Session::open(&shot, None)
+        .unwrap()
+        .with_anim_layer(&dir.path().join("anim.usda"))
+        .unwrap();
+    let text = session.anim_layer_text().unwrap();
+    let nan = DVec3::new(f64::NAN, 0.0, 0.0);
+    let mut op = adjust(13, 1.0, Some(DVec3::X));
+    if let Op::Adjust { curvenet, .. } = &mut op {
+        *curvenet = "/Arm/Nope".into();
+    }
+    for (op, says) in [
+        (
+            adjust(4, 1.0, Some(DVec3::X)),
+            "point 4 is not a knot: it is the start tangent handle of spline 0",
+        ),
+        (
+            adjust(99, 1.0, Some(DVec3::X)),
+            "point 99 is out of range for 40 points",
+        ),
+        (
+            adjust(13, f64::INFINITY, Some(DVec3::X)),
+            "adjust: time inf is not a finite time code",
+        ),
+        (
+            adjust(13, 1.0, Some(nan)),
+            "adjust: translate NaN,0,0: expected three finite numbers",
+        ),
+        (
+            adjust(13, 1.0, None),
+            "adjust: nothing to key (give translate, rotate or scale)",
+        ),
+        (op, "/Arm/Nope: no such curvenet on the stage"),
+        (
+            adjust(0, 30.0, Some(DVec3::Y)),
+            "/Arm/ElbowTopAdjust.xformOp:translate: a layer stronger than",
+        ),
+    ] {
+        let e = session.apply(&op).map(|_| ()).unwrap_err().to_string();
+        assert!(e.contains(says), "{e}\nshould say: {says}");
+        assert!(!e.contains('\n'), "{e}");
+        assert_eq!(session.anim_layer_text().unwrap(), text, "{says}");
+        assert_eq!(session.pending_diff().unwrap(), "", "{says}");
+    }
+    let rig = dir.path().join("rig.usda");
+    let same = Session::open(&shot, Some(&rig))
+        .unwrap()
+        .with_anim_layer(&rig)
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        same.contains("the animation layer must be another layer"),
+        "{same}"
+    );
 }

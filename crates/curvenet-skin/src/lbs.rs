@@ -1,12 +1,10 @@
 //! Linear blend skinning with UsdSkel's arithmetic (`UsdSkelSkinPointsLBS`,
 //! `UsdSkelSkinNormalsLBS`).
 
+use crate::{normal_matrix, par_points, CHUNK};
 use curvenet_model::Influences;
-use glam::{Affine3A, DMat3, DMat4, Mat3A, Vec3, Vec3A};
+use glam::{Affine3A, DMat4, DVec3, Mat3A, Vec3, Vec3A};
 use rayon::prelude::*;
-
-/// Points per rayon task: large enough that scheduling costs nothing next to the arithmetic.
-const CHUNK: usize = 4096;
 
 /// Skins `rest` (in the prim's space) into skeleton space: `Σ w · (p · geomBind) · skin[j]`.
 /// `post` is applied to the result (e.g. skeleton space to the prim's space, as a bake needs).
@@ -71,29 +69,69 @@ pub fn skin_normals(
     influences: &Influences,
     out: &mut [Vec3],
 ) {
-    let normal_xf = |m: &DMat4| Mat3A::from(DMat3::from_mat4(*m).inverse().transpose().as_mat3());
+    let normal_xf = |m: &DMat4| Mat3A::from(normal_matrix(m).as_mat3());
     let bind = normal_xf(geom_bind);
     let joint: Vec<Mat3A> = skinning.iter().map(normal_xf).collect();
     let post = normal_xf(post);
-    out.par_chunks_mut(CHUNK)
-        .enumerate()
-        .for_each(|(c, chunk)| {
-            let base = c * CHUNK;
-            for (k, o) in chunk.iter_mut().enumerate() {
-                let n = bind * Vec3A::from(rest[base + k]);
-                let (idx, w) = influences.of_point(base + k);
-                let mut acc = Vec3A::ZERO;
-                for (&j, &w) in idx.iter().zip(w) {
-                    acc += joint[j as usize] * n * w;
-                }
-                *o = (post * acc.normalize_or_zero()).normalize_or_zero().into();
-            }
-        });
+    par_points(out, |i| {
+        let n = bind * Vec3A::from(rest[i]);
+        let (idx, w) = influences.of_point(i);
+        let mut acc = Vec3A::ZERO;
+        for (&j, &w) in idx.iter().zip(w) {
+            acc += joint[j as usize] * n * w;
+        }
+        (post * acc.normalize_or_zero()).normalize_or_zero().into()
+    });
+}
+
+/// The transform of a prim bound rigidly (one set of influences for all of it), in skeleton
+/// space, as `UsdSkelSkinTransformLBS` computes it: the frame of `geom_bind` (its origin and the
+/// tips of its axes) skinned as points, and the transform rebuilt from them (so a blend of joints
+/// may shear it).
+pub fn skin_transform(geom_bind: &DMat4, skinning: &[DMat4], idx: &[u32], w: &[f32]) -> DMat4 {
+    let skin = |p: DVec3| -> DVec3 {
+        idx.iter()
+            .zip(w)
+            .filter_map(|(&j, &w)| {
+                skinning
+                    .get(j as usize)
+                    .map(|k| k.transform_point3(p) * w as f64)
+            })
+            .sum()
+    };
+    crate::skin_frame(geom_bind, skin)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_rigid_transform_moves_points_as_skinning_them_does() {
+        let a = DMat4::from_rotation_translation(
+            glam::DQuat::from_rotation_y(0.7),
+            glam::DVec3::new(0.0, 1.0, 0.5),
+        );
+        let b = DMat4::from_scale(glam::DVec3::new(1.5, 1.0, 0.5));
+        let bind = DMat4::from_rotation_translation(
+            glam::DQuat::from_rotation_x(0.3),
+            glam::DVec3::new(2.0, 0.0, 0.0),
+        );
+        let infl = Influences::new(&[0, 1], &[0.25, 0.75], 2, true, 1, None, 2).unwrap();
+        let (idx, w) = infl.of_point(0);
+        let m = skin_transform(&bind, &[a, b], idx, w);
+        let rest: Vec<Vec3> = (0..6)
+            .map(|i| Vec3::new(i as f32, 1.0 - i as f32, 0.5))
+            .collect();
+        let mut skinned = vec![Vec3::ZERO; rest.len()];
+        skin_points(&rest, &bind, &[a, b], &DMat4::IDENTITY, &infl, &mut skinned);
+        for (p, q) in rest.iter().zip(&skinned) {
+            let moved = m.transform_point3(p.as_dvec3()).as_vec3();
+            assert!(moved.abs_diff_eq(*q, 1e-5), "{moved} vs {q}");
+        }
+        // One joint at full weight: that joint's transform after the bind transform.
+        assert!(skin_transform(&bind, &[a, b], &[0], &[1.0]).abs_diff_eq(a * bind, 1e-12));
+    }
     use glam::{DQuat, DVec3};
 
     fn two_joint_influences(n: usize) -> Influences {

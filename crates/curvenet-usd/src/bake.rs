@@ -1,6 +1,6 @@
 //! Writing a baked layer: it sublayers the input (by relative path) and carries `over` specs with
 //! `points` (and `extent`, and per-point normals where the input has them) sampled at every baked
-//! frame. The skinning that produced the points is switched off in the baked layer (no skeleton
+//! frame, or for prims UsdSkel moves as a whole, `xformOp:transform`. The skinning that produced the points is switched off in the baked layer (no skeleton
 //! bound, influences blocked), so a UsdSkel-aware consumer does not deform the meshes a second
 //! time.
 //!
@@ -10,22 +10,31 @@
 
 use crate::error::UsdError;
 use crate::layer::{LayerFile, LayerHeader, Specs};
-use crate::tokens::{EXTENT, JOINT_INDICES, JOINT_WEIGHTS, POINTS, SKEL_SKELETON};
+use crate::tokens::{
+    EXTENT, JOINT_INDICES, JOINT_WEIGHTS, POINTS, SKEL_SKELETON, XFORM_OP_ORDER, XFORM_OP_TRANSFORM,
+};
 use crate::value::to_gf_vec3f;
+use curvenet_geom::xform::to_usd_rows;
 use curvenet_geom::Aabb;
-use glam::Vec3;
+use glam::{DMat4, Vec3};
 use openusd::sdf::{AuthoringError, Value};
+use openusd::tf::Token;
 use std::path::{Path, PathBuf};
 
-/// One mesh's baked samples.
+/// One prim's baked samples: its points, or, for a prim UsdSkel moves as a whole, its
+/// transform.
 #[derive(Clone, Debug, Default)]
-pub struct BakedMesh {
+pub struct BakedPrim {
     pub path: String,
-    /// Points per frame, in the mesh's local space, in frame order.
+    /// Points per frame, in the prim's local space, in frame order.
     pub points: Vec<Vec<Vec3>>,
+    /// The prim's local transform per frame, written as its only xformOp
+    /// (`xformOp:transform`), as `UsdSkel.BakeSkinning` writes rigidly bound prims. Points and
+    /// transforms are not both baked for one prim.
+    pub transforms: Vec<DMat4>,
     /// The normals attribute to rewrite (e.g. `primvars:normals`) and its samples per frame.
     pub normals: Option<(String, Vec<Vec<Vec3>>)>,
-    /// Whether the input skins this mesh (its binding is then blocked in the baked layer).
+    /// Whether the input skins this prim (its binding is then blocked in the baked layer).
     pub was_skinned: bool,
 }
 
@@ -41,7 +50,7 @@ pub struct BakeLayer {
     pub up_axis: Option<String>,
     pub meters_per_unit: Option<f64>,
     pub default_prim: Option<String>,
-    pub meshes: Vec<BakedMesh>,
+    pub meshes: Vec<BakedPrim>,
 }
 
 /// The skinning influences a bake blocks, with their types.
@@ -88,11 +97,13 @@ pub fn write_bake_as(
             match output {
                 BakeOutput::Single => {
                     switch_off_skinning(s, &mesh)?;
+                    write_op_order(s, &mesh)?;
                     write_samples(s, mesh, &bake.frames)?;
                 }
                 BakeOutput::Clip => write_samples(s, mesh, &bake.frames)?,
                 BakeOutput::Stitch { clips, manifest } => {
                     switch_off_skinning(s, &mesh)?;
+                    write_op_order(s, &mesh)?;
                     write_clip_set(s, &mesh, &bake.frames, clips, manifest)?;
                 }
             }
@@ -129,7 +140,10 @@ fn header(bake: &BakeLayer, sublayer: &str, output: BakeOutput<'_>) -> LayerHead
 }
 
 /// The attributes a bake varies over time, as (name, type).
-fn varying(mesh: &BakedMesh) -> Vec<(String, &'static str)> {
+fn varying(mesh: &BakedPrim) -> Vec<(String, &'static str)> {
+    if mesh.is_transform() {
+        return vec![(XFORM_OP_TRANSFORM.to_string(), "matrix4d")];
+    }
     let mut v = vec![
         (POINTS.to_string(), "point3f[]"),
         (EXTENT.to_string(), "float3[]"),
@@ -159,7 +173,7 @@ pub fn write_clip_manifest(out: &Path, bake: &BakeLayer) -> Result<(), UsdError>
 
 fn write_clip_set(
     s: &mut Specs<'_, '_>,
-    mesh: &BakedMesh,
+    mesh: &BakedPrim,
     frames: &[f64],
     clips: &[(f64, String)],
     manifest: &str,
@@ -224,11 +238,35 @@ fn into_usd_points(points: Vec<Vec3>) -> Value {
     ))
 }
 
+impl BakedPrim {
+    fn is_transform(&self) -> bool {
+        !self.transforms.is_empty()
+    }
+}
+
+/// A transform-baked prim's op order: its baked transform replaces every xformOp it had.
+fn write_op_order(s: &mut Specs<'_, '_>, prim: &BakedPrim) -> Result<(), AuthoringError> {
+    if prim.is_transform() {
+        s.uniform(&prim.path, XFORM_OP_ORDER, "token[]")?
+            .set_default(Value::TokenVec(vec![Token::from(XFORM_OP_TRANSFORM)]))?;
+    }
+    Ok(())
+}
+
 fn write_samples(
     s: &mut Specs<'_, '_>,
-    mesh: BakedMesh,
+    mesh: BakedPrim,
     frames: &[f64],
 ) -> Result<(), AuthoringError> {
+    if mesh.is_transform() {
+        let matrices = mesh
+            .transforms
+            .iter()
+            .map(|m| Value::Matrix4d(openusd::gf::Matrix4d(to_usd_rows(m))));
+        s.attribute(&mesh.path, XFORM_OP_TRANSFORM, "matrix4d")?
+            .set_samples(samples(frames, matrices));
+        return Ok(());
+    }
     let extents: Vec<Value> = mesh
         .points
         .iter()
@@ -260,7 +298,7 @@ fn write_samples(
 /// Switches skinning off for consumers of the baked layer: bind no skeleton and block the
 /// influences. SkelBindingAPI stays applied, because Pixar's validators flag the remaining
 /// binding properties (geomBindTransform, …) on a prim without it.
-fn switch_off_skinning(s: &mut Specs<'_, '_>, mesh: &BakedMesh) -> Result<(), AuthoringError> {
+fn switch_off_skinning(s: &mut Specs<'_, '_>, mesh: &BakedPrim) -> Result<(), AuthoringError> {
     if mesh.was_skinned {
         s.set_targets(&mesh.path, SKEL_SKELETON, &[])?;
         for (name, ty) in SKEL_PRIMVARS {

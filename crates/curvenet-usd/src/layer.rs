@@ -66,6 +66,19 @@ impl LayerFile {
         }
     }
 
+    /// [`open_or_create`](Self::open_or_create) for a layer to edit in place: refuses formats
+    /// that cannot be (a .usdz), naming `what` ("rig layers") in the message.
+    pub fn open_editable(path: &Path, what: &str) -> Result<LayerFile, UsdError> {
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        if !matches!(ext, "usda" | "usdc" | "usd") {
+            return Err(UsdError::file(
+                path,
+                format!("{what} must be .usda, .usdc or .usd (a .usdz cannot be edited in place)"),
+            ));
+        }
+        LayerFile::open_or_create(path)
+    }
+
     pub fn path(&self) -> &Path {
         &self.path
     }
@@ -104,6 +117,14 @@ impl LayerFile {
         self.layer
             .export_to_string()
             .map_err(|e| UsdError::file(&self.path, format!("cannot serialise: {e}")))
+    }
+
+    /// Puts the layer back as `text` (an earlier [`to_text`](Self::to_text)), for an edit a
+    /// later check refused; the file is not touched.
+    pub fn restore(&mut self, text: &str) -> Result<(), UsdError> {
+        self.layer = sdf::Layer::from_bytes(self.path.display(), text.as_bytes().to_vec())
+            .map_err(|e| UsdError::file(&self.path, format!("cannot restore the layer: {e}")))?;
+        Ok(())
     }
 
     /// Writes the layer to its file atomically ([`crate::write::save_layer_atomic`]).
@@ -180,6 +201,48 @@ impl<'l> Specs<'_, 'l> {
     pub fn has_attribute(&self, prim: &str, name: &str) -> Result<bool, AuthoringError> {
         let p = property_path(prim, name)?;
         Ok(self.edit.data().spec_type(&p) == Some(sdf::SpecType::Attribute))
+    }
+
+    /// A field of `prim.name`'s spec in this layer, if authored here.
+    fn property_field(
+        &self,
+        prim: &str,
+        name: &str,
+        field: FieldKey,
+    ) -> Result<Option<Value>, AuthoringError> {
+        let p = property_path(prim, name)?;
+        Ok(match self.edit.data().try_field(&p, field.as_str()) {
+            Ok(Some(v)) => Some(v.into_owned()),
+            _ => None,
+        })
+    }
+
+    /// The type `prim.name` is declared as in this layer (`double3`, ...), if it is.
+    pub fn attribute_type(&self, prim: &str, name: &str) -> Result<Option<String>, AuthoringError> {
+        Ok(match self.property_field(prim, name, FieldKey::TypeName)? {
+            Some(Value::Token(t)) => Some(t.as_str().to_string()),
+            Some(Value::String(s)) => Some(s),
+            _ => None,
+        })
+    }
+
+    /// `prim.name`'s time samples as this layer authors them (none when it does not).
+    pub fn time_samples(
+        &self,
+        prim: &str,
+        name: &str,
+    ) -> Result<Vec<(f64, Value)>, AuthoringError> {
+        Ok(
+            match self.property_field(prim, name, FieldKey::TimeSamples)? {
+                Some(Value::TimeSamples(samples)) => samples,
+                _ => Vec::new(),
+            },
+        )
+    }
+
+    /// `prim.name`'s default value as this layer authors it.
+    pub fn default_value(&self, prim: &str, name: &str) -> Result<Option<Value>, AuthoringError> {
+        self.property_field(prim, name, FieldKey::Default)
     }
 
     /// Makes sure `prim` has a spec, `over` where it is new (an existing spec is kept as it is).

@@ -9,6 +9,10 @@
 //! * [`refine`]: a uniform refinement's USD side, on plain data: reading what it carries along,
 //!   writing the refined layer (the subdivision itself is `curvenet_eval::refine`).
 //! * [`rig`]: editing one rig layer: curvenet specs and their UsdSkel bindings.
+//! * [`anim`]: keying animators' adjustments (`CurvenetAdjustment` xformOps) in an animation
+//!   layer.
+//! * [`settings`]: a curvenet's settings by name: parsing typed values, the schema's
+//!   declarations and fallbacks, which ones a stage authors.
 //! * [`tokens`]: every property name and token the crate uses, and the model enums' tokens.
 //! * [`write`]: atomic, buffered layer output.
 //! * [`value`]: converting USD values to the project's types and to JSON, with errors that name
@@ -16,6 +20,7 @@
 //!
 //! Nothing outside this crate touches openusd.
 
+pub mod anim;
 pub mod bake;
 pub mod error;
 pub mod layer;
@@ -23,6 +28,7 @@ pub mod read;
 pub mod refine;
 pub mod rig;
 pub mod schema;
+pub mod settings;
 pub mod tokens;
 pub mod value;
 pub mod write;

@@ -13,7 +13,8 @@ use crate::tokens::{
     SURFACE, VERTEX, WIDTHS,
 };
 use crate::value::to_gf_vec3f;
-use glam::Vec3;
+use curvenet_model::{Param, ParamValue};
+use glam::{DMat4, Vec3};
 use openusd::sdf::{self, AuthoringError, Value};
 use openusd::tf::Token;
 use std::path::Path;
@@ -29,6 +30,9 @@ pub struct BindingSpec {
     pub element_size: usize,
     pub indices: Vec<i32>,
     pub weights: Vec<f32>,
+    /// `primvars:skel:geomBindTransform`: the curvenet's space to the skeleton's at bind time,
+    /// so that UsdSkel's skinning reproduces the drawn points at the bind pose.
+    pub geom_bind: DMat4,
 }
 
 /// What one edit authors on a Curvenet prim. `None` fields are left as they are.
@@ -45,6 +49,9 @@ pub struct CurvenetSpec {
     pub rest_pose: Option<String>,
     /// `Some(Some(b))` binds, `Some(None)` removes the binding.
     pub binding: Option<Option<BindingSpec>>,
+    /// Settings to author (after `basis`, `deformer` and `restPose` above, which they override),
+    /// each as the schema declares it.
+    pub settings: Vec<(Param, ParamValue)>,
 }
 
 /// A layer opened for editing.
@@ -64,15 +71,8 @@ const BINDING_PROPERTIES: [&str; 5] = [
 impl RigLayer {
     /// Opens `path` for editing, or starts a new empty layer there if it does not exist.
     pub fn open_or_create(path: &Path) -> Result<RigLayer, UsdError> {
-        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-        if !matches!(ext, "usda" | "usdc" | "usd") {
-            return Err(UsdError::file(
-                path,
-                "rig layers must be .usda, .usdc or .usd (a .usdz cannot be edited in place)",
-            ));
-        }
         Ok(RigLayer {
-            file: LayerFile::open_or_create(path)?,
+            file: LayerFile::open_editable(path, "rig layers")?,
         })
     }
 
@@ -87,6 +87,12 @@ impl RigLayer {
     /// The layer as usda text (for dry runs and reviews).
     pub fn to_text(&self) -> Result<String, UsdError> {
         self.file.to_text()
+    }
+
+    /// Puts the layer back as `text` (an earlier [`to_text`](Self::to_text)); the file is not
+    /// touched.
+    pub fn restore(&mut self, text: &str) -> Result<(), UsdError> {
+        self.file.restore(text)
     }
 
     fn edit(
@@ -176,7 +182,7 @@ fn write_geometry(
     Ok(())
 }
 
-/// The uniform token settings and the surface relationship.
+/// The uniform token settings, then the settings the spec lists, and the surface relationship.
 fn write_settings(
     s: &mut Specs<'_, '_>,
     prim: &str,
@@ -192,14 +198,24 @@ fn write_settings(
                 .set_default(Value::token(token.as_str()))?;
         }
     }
+    for (p, v) in &spec.settings {
+        let (type_name, uniform) = crate::settings::declared_type(*p);
+        let name = crate::tokens::param_property(*p);
+        let mut attr = match uniform {
+            true => s.uniform(prim, name, &type_name)?,
+            false => s.attribute(prim, name, &type_name)?,
+        };
+        attr.set_default(crate::settings::to_usd(v))?;
+    }
     if let Some(surface) = &spec.surface {
         s.set_targets(prim, SURFACE, &[surface.as_str()])?;
     }
     Ok(())
 }
 
-/// SkelBindingAPI applied and the binding authored; an existing geomBindTransform is kept (it
-/// may be the rigger's), a new one is the identity.
+/// SkelBindingAPI applied and the binding authored. The geomBindTransform is always rewritten:
+/// any other value than the curvenet's place relative to the skeleton moves the knots off the
+/// drawn points at the bind pose (a curvenet outside its skeleton's transforms would mirror).
 fn write_binding(s: &mut Specs<'_, '_>, prim: &str, b: &BindingSpec) -> Result<(), AuthoringError> {
     s.apply_api(prim, SKEL_BINDING_API)?;
     s.set_targets(prim, SKEL_SKELETON, &[b.skeleton.as_str()])?;
@@ -215,10 +231,9 @@ fn write_binding(s: &mut Specs<'_, '_>, prim: &str, b: &BindingSpec) -> Result<(
             .set_metadata(INTERPOLATION, Value::token(VERTEX))
             .set_metadata(ELEMENT_SIZE, Value::Int(b.element_size as i32));
     }
-    if !s.has_attribute(prim, GEOM_BIND_TRANSFORM)? {
-        s.attribute(prim, GEOM_BIND_TRANSFORM, "matrix4d")?
-            .set_default(Value::Matrix4d(openusd::gf::Matrix4d::IDENTITY))?;
-    }
+    let rows = curvenet_geom::xform::to_usd_rows(&b.geom_bind);
+    s.attribute(prim, GEOM_BIND_TRANSFORM, "matrix4d")?
+        .set_default(Value::Matrix4d(openusd::gf::Matrix4d(rows)))?;
     Ok(())
 }
 

@@ -64,7 +64,7 @@ fn schema_data() -> Option<&'static sdf::Data> {
         .as_ref()
 }
 
-fn field(type_name: &str, property: &str, field: &str) -> Option<Value> {
+pub(crate) fn field(type_name: &str, property: &str, field: &str) -> Option<Value> {
     let path = sdf::Path::new(&format!("/{type_name}.{property}")).ok()?;
     schema_data()?
         .try_field(&path, field)

@@ -5,7 +5,7 @@
 //! them; `crate::schema`'s tests hold the curvenet names to the generated schema.
 
 use curvenet_geom::{Boundary, Scheme, TagArray, TriangleRule};
-use curvenet_model::{Basis, DeformerMethod, Param, RestPose};
+use curvenet_model::{Basis, DeformerMethod, Param, RestPose, SkinningMethod};
 
 // The curvenet schema (`Curvenet`, `CurvenetAdjustment`).
 pub const SPLINE_INDICES: &str = "curvenet:splineIndices";
@@ -41,6 +41,11 @@ pub const PRIMVARS_NORMALS: &str = "primvars:normals";
 pub const VELOCITIES: &str = "velocities";
 pub const ACCELERATIONS: &str = "accelerations";
 pub const XFORM_OP_ORDER: &str = "xformOpOrder";
+pub const XFORM_OP_TRANSFORM: &str = "xformOp:transform";
+/// The three xformOps an adjustment's controls are keyed on (`UsdGeomXformOp` names).
+pub const XFORM_OP_TRANSLATE: &str = "xformOp:translate";
+pub const XFORM_OP_ROTATE_XYZ: &str = "xformOp:rotateXYZ";
+pub const XFORM_OP_SCALE: &str = "xformOp:scale";
 pub const FACE_VERTEX_COUNTS: &str = "faceVertexCounts";
 pub const FACE_VERTEX_INDICES: &str = "faceVertexIndices";
 pub const SUBDIVISION_SCHEME: &str = "subdivisionScheme";
@@ -77,8 +82,9 @@ pub const SKEL_SKELETON: &str = "skel:skeleton";
 pub const SKEL_JOINTS: &str = "skel:joints";
 pub const SKEL_ANIMATION_SOURCE: &str = "skel:animationSource";
 pub const SKEL_BLEND_SHAPES: &str = "skel:blendShapes";
-pub const SKEL_SKINNING_METHOD: &str = "skel:skinningMethod";
-pub const CLASSIC_LINEAR: &str = "classicLinear";
+/// Relationship: the BlendShape prims, one per `skel:blendShapes` name.
+pub const SKEL_BLEND_SHAPE_TARGETS: &str = "skel:blendShapeTargets";
+pub const SKINNING_METHOD: &str = "primvars:skel:skinningMethod";
 pub const JOINT_INDICES: &str = "primvars:skel:jointIndices";
 pub const JOINT_WEIGHTS: &str = "primvars:skel:jointWeights";
 pub const GEOM_BIND_TRANSFORM: &str = "primvars:skel:geomBindTransform";
@@ -89,13 +95,66 @@ pub const REST_TRANSFORMS: &str = "restTransforms";
 pub const TRANSLATIONS: &str = "translations";
 pub const ROTATIONS: &str = "rotations";
 pub const SCALES: &str = "scales";
+pub const BLEND_SHAPES: &str = "blendShapes";
+pub const BLEND_SHAPE_WEIGHTS: &str = "blendShapeWeights";
+/// `BlendShape` properties; an inbetween is an attribute named with the prefix, its normal
+/// offsets the same name with the suffix, its weight in the `weight` metadata.
+pub const OFFSETS: &str = "offsets";
+pub const NORMAL_OFFSETS: &str = "normalOffsets";
+pub const POINT_INDICES: &str = "pointIndices";
+pub const INBETWEENS_PREFIX: &str = "inbetweens:";
+pub const NORMAL_OFFSETS_SUFFIX: &str = ":normalOffsets";
+pub const WEIGHT: &str = "weight";
 
 // Prim type names.
 pub const MESH: &str = "Mesh";
 pub const SKELETON: &str = "Skeleton";
 pub const SKEL_ANIMATION: &str = "SkelAnimation";
 pub const SKEL_ROOT: &str = "SkelRoot";
+pub const BLEND_SHAPE: &str = "BlendShape";
 pub const GEOM_SUBSET: &str = "GeomSubset";
+
+/// The concrete prim types of usd-core's schemas (and ours) that derive from UsdGeomImageable.
+/// UsdSkel does not look below any other prim when it finds what a SkelRoot skins: a typeless
+/// prim, a Material or an unknown type cuts off its subtree (checked against usd-core 26.11).
+/// openusd has no schema registry to ask `IsA<UsdGeomImageable>`, hence the list.
+#[rustfmt::skip]
+pub const IMAGEABLE_TYPES: &[&str] = &[
+    // UsdGeom
+    "Scope", "Xform", "Mesh", "TetMesh", "Points", "BasisCurves", "NurbsCurves", "HermiteCurves",
+    "NurbsPatch", "Sphere", "Cube", "Cylinder", "Cylinder_1", "Cone", "Capsule", "Capsule_1",
+    "Plane", "PointInstancer", "Camera",
+    // UsdSkel
+    "SkelRoot", "Skeleton",
+    // UsdLux
+    "DistantLight", "DomeLight", "DomeLight_1", "RectLight", "SphereLight", "CylinderLight",
+    "DiskLight", "GeometryLight", "PortalLight", "PluginLight", "LightFilter",
+    "PluginLightFilter",
+    // UsdVol, UsdProc, UsdMedia
+    "Volume", "OpenVDBAsset", "Field3DAsset", "GenerativeProcedural", "SpatialAudio",
+    // curvenet
+    "Curvenet", "CurvenetAdjustment",
+];
+
+/// The point-based types among [`BOUNDABLE_TYPES`] besides Mesh and Curvenet, which the reader
+/// knows in full.
+pub const OTHER_POINT_BASED_TYPES: &[&str] = &[
+    "TetMesh",
+    "Points",
+    "BasisCurves",
+    "NurbsCurves",
+    "HermiteCurves",
+    "NurbsPatch",
+];
+
+/// The concrete types that derive from UsdGeomBoundable: what UsdSkel skins (all but the
+/// Skeleton, which UsdSkel excludes). The point-based ones among them have their points skinned.
+#[rustfmt::skip]
+pub const BOUNDABLE_TYPES: &[&str] = &[
+    "Mesh", "TetMesh", "Points", "BasisCurves", "NurbsCurves", "HermiteCurves", "NurbsPatch",
+    "Sphere", "Cube", "Cylinder", "Cylinder_1", "Cone", "Capsule", "Capsule_1", "Plane",
+    "PointInstancer", "Volume", "GenerativeProcedural", "Curvenet",
+];
 
 // Layer metadata.
 pub const UP_AXIS: &str = "upAxis";
@@ -141,6 +200,10 @@ usd_tokens!(
 usd_tokens!(
     /// `curvenet:deformer`.
     DeformerMethod { Profile => "profile", Wire => "wire" }
+);
+usd_tokens!(
+    /// `primvars:skel:skinningMethod`.
+    SkinningMethod { ClassicLinear => "classicLinear", DualQuaternion => "dualQuaternion" }
 );
 usd_tokens!(
     /// `curvenet:restPose`.

@@ -6,8 +6,8 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
 use curvenet_author::{HandleSizing, Options, SnapTolerance};
 use curvenet_model::Basis;
-use curvenet_session::{Op, OpOutcome, Session, SplitPoint};
-use glam::Vec3;
+use curvenet_session::{Op, OpDetail, OpOutcome, Session, SplitPoint};
+use glam::{DVec3, Vec3};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -196,18 +196,71 @@ curvenet bind shot.usda /Arm/ElbowNet --knots 2 --joint shoulder=0.3 --joint sho
         #[arg(long = "joint")]
         joints: Vec<String>,
     },
+    /// Set curvenet settings (basis, deformer, rest pose, envelope, the profile and wire
+    /// parameters, ...), each checked as reading the stage checks it.
+    #[command(after_help = SET_HELP)]
+    Set {
+        #[command(flatten)]
+        common: Common,
+        /// NAME=VALUE, NAME a curvenet property (`curvenet:envelope`); VALUE a number, a token
+        /// or a list of numbers (`[1, 0.5]`). Later values of one NAME win.
+        #[arg(required = true, value_name = "NAME=VALUE")]
+        values: Vec<String>,
+    },
 }
 
-fn vec3(s: &str, flag: &str) -> Result<Vec3> {
-    let v: Vec<f32> = s
+const SET_HELP: &str = "\
+Settings: curvenet:basis, curvenet:deformer, curvenet:restPose, curvenet:samplesPerSpline, \
+curvenet:order, curvenet:envelope, curvenet:surfaceTolerance, curvenet:profile:dropoffDistance, \
+curvenet:wire:dropoffDistance, curvenet:wire:splineDropoffDistances, curvenet:wire:scale, \
+curvenet:wire:splineScales, curvenet:wire:rotation, curvenet:wire:tension, \
+curvenet:wire:crossingEffect, curvenet:wire:localInfluence (the schema documents each).
+
+Examples:
+  curvenet set shot.usda /Arm/ElbowNet curvenet:envelope=0.5 --layer rig.usda
+  curvenet set shot.usda /Arm/ElbowNet curvenet:deformer=wire curvenet:wire:splineScales=[1,1,2,1]";
+
+/// `NAME=VALUE` pairs as the session's settings.
+fn settings(values: &[String]) -> Result<Vec<(curvenet_model::Param, curvenet_model::ParamValue)>> {
+    use curvenet_usd::settings::{param_named, parse_text};
+    values
+        .iter()
+        .map(|nv| {
+            let (name, value) = nv
+                .split_once('=')
+                .with_context(|| format!("{nv}: expected NAME=VALUE"))?;
+            let p = param_named(name.trim())
+                .with_context(|| format!("{name}: not a curvenet setting (see --help)"))?;
+            let v = parse_text(p, value).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
+            Ok((p, v))
+        })
+        .collect()
+}
+
+/// `X,Y,Z` as three finite numbers, parsed at the precision they are authored in.
+fn components<T>(s: &str, flag: &str) -> Result<[T; 3]>
+where
+    T: std::str::FromStr + Copy + Into<f64>,
+    T::Err: std::error::Error + Send + Sync + 'static,
+{
+    let v: Vec<T> = s
         .split(',')
-        .map(|x| x.trim().parse::<f32>())
+        .map(|x| x.trim().parse::<T>())
         .collect::<Result<_, _>>()
         .with_context(|| format!("--{flag} {s}: expected X,Y,Z"))?;
     match v.as_slice() {
-        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok(Vec3::new(*x, *y, *z)),
+        [x, y, z] if v.iter().all(|&c| c.into().is_finite()) => Ok([*x, *y, *z]),
         _ => bail!("--{flag} {s}: expected three finite numbers X,Y,Z"),
     }
+}
+
+fn vec3(s: &str, flag: &str) -> Result<Vec3> {
+    components::<f32>(s, flag).map(Vec3::from)
+}
+
+/// [`vec3`] in double precision (adjustment values are keyed as doubles where USD has them).
+pub(crate) fn dvec3(s: &str, flag: &str) -> Result<DVec3> {
+    components::<f64>(s, flag).map(DVec3::from)
 }
 
 fn draw_options(o: &DrawOptions) -> Result<Options> {
@@ -254,13 +307,19 @@ pub fn run(cmd: EditCommand) -> Result<ExitCode> {
         | EditCommand::Slide { common, .. }
         | EditCommand::Mirror { common, .. }
         | EditCommand::Bind { common, .. }
-        | EditCommand::Unbind { common, .. } => common,
+        | EditCommand::Unbind { common, .. }
+        | EditCommand::Set { common, .. } => common,
     };
     // Arguments are read before the session opens, so a typo costs no stage read.
     let op = to_op(&cmd, common)?;
     let mut session = Session::open(&common.stage, common.layer.as_deref())?;
     let outcome = session.apply(&op)?;
-    finish(&mut session, common, &outcome)
+    let layer = session.layer_path().to_path_buf();
+    let out = Output {
+        dry_run: common.dry_run,
+        json: common.json,
+    };
+    finish(&mut session, &common.curvenet, &layer, out, &outcome)
 }
 
 /// The verb's arguments as the session's operation.
@@ -363,15 +422,34 @@ fn to_op(cmd: &EditCommand, common: &Common) -> Result<Op> {
             knots: knots.clone(),
             joints: joints.clone(),
         },
+        EditCommand::Set { values, .. } => Op::Set {
+            curvenet,
+            values: settings(values)?,
+        },
     })
 }
 
-fn finish(session: &mut Session, common: &Common, outcome: &OpOutcome) -> Result<ExitCode> {
+/// How a verb reports: `--dry-run` and `--json`.
+#[derive(Clone, Copy)]
+pub(crate) struct Output {
+    pub dry_run: bool,
+    pub json: bool,
+}
+
+/// Saves (unless a dry run) and reports: the CLI's `--json` document, or a line. `layer` is the
+/// layer the operation writes.
+pub(crate) fn finish(
+    session: &mut Session,
+    curvenet: &str,
+    layer: &Path,
+    out: Output,
+    outcome: &OpOutcome,
+) -> Result<ExitCode> {
     for w in session.take_warnings() {
         eprintln!("curvenet: warning: {w}");
     }
     let mut result = outcome.to_json();
-    let written = if common.dry_run {
+    let written = if out.dry_run {
         Vec::new()
     } else {
         session
@@ -381,30 +459,43 @@ fn finish(session: &mut Session, common: &Common, outcome: &OpOutcome) -> Result
             .collect()
     };
     if let Some(obj) = result.as_object_mut() {
-        obj.insert("curvenet".into(), json!(common.curvenet));
-        obj.insert(
-            "layer".into(),
-            json!(session.layer_path().display().to_string()),
-        );
-        obj.insert("dryRun".into(), json!(common.dry_run));
+        obj.insert("curvenet".into(), json!(curvenet));
+        obj.insert("layer".into(), json!(layer.display().to_string()));
+        obj.insert("dryRun".into(), json!(out.dry_run));
         obj.insert("written".into(), json!(written));
     }
-    if common.json {
+    if out.json {
         println!("{}", serde_json::to_string_pretty(&result)?);
-    } else if common.dry_run {
-        println!(
-            "dry run: nothing written; changes to {}:",
-            session.layer_path().display()
-        );
+    } else if out.dry_run {
+        println!("dry run: nothing written; changes to {}:", layer.display());
         print!("{}", session.pending_diff()?);
     } else {
-        let summary = outcome.counts.map_or(String::new(), |c| {
-            format!(
+        let summary = match (&outcome.detail, outcome.counts) {
+            (
+                OpDetail::Adjusted {
+                    prim, knot, time, ..
+                },
+                _,
+            ) => {
+                format!(" knot {knot}: keyed {prim} at time {time}")
+            }
+            (OpDetail::Set { values }, _) => {
+                let set: Vec<String> = values
+                    .iter()
+                    .map(|(p, v)| {
+                        let name = curvenet_usd::tokens::param_property(*p);
+                        format!("{name} = {}", curvenet_usd::settings::to_json(v))
+                    })
+                    .collect();
+                format!(": set {}", set.join(", "))
+            }
+            (_, Some(c)) => format!(
                 ": {} splines, {} knots, {} control points",
                 c.splines, c.knots, c.control_points
-            )
-        });
-        println!("{}{summary}; wrote {}", common.curvenet, written.join(", "));
+            ),
+            (_, None) => String::new(),
+        };
+        println!("{curvenet}{summary}; wrote {}", written.join(", "));
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -13,6 +13,7 @@ in memory until Save; if the layer changed on disk since it was opened, Save ref
 
 Examples:
   curvenet edit examples/arm/shot.usda --layer examples/arm/rig.usda
+  curvenet edit examples/arm/shot.usda --layer examples/arm/rig.usda --anim-layer examples/arm/anim.usda
   curvenet edit shot.usda --layer rig_arms.usda --port 8765 --no-open";
 
 #[derive(Args)]
@@ -23,6 +24,10 @@ pub struct EditArgs {
     /// and sublayered into the root layer on Save.
     #[arg(long)]
     pub layer: Option<PathBuf>,
+    /// The layer the animator mode keys adjustments in (created, and sublayered into the root
+    /// layer, on Save if new); without it the animator mode is off.
+    #[arg(long)]
+    pub anim_layer: Option<PathBuf>,
     /// The port to listen on (default: any free port).
     #[arg(long, default_value_t = 0)]
     pub port: u16,
@@ -35,6 +40,7 @@ pub fn run(args: EditArgs) -> Result<ExitCode> {
     let server = curvenet_editor::Server::start(&curvenet_editor::Config {
         stage: args.stage.clone(),
         layer: args.layer.clone(),
+        anim_layer: args.anim_layer.clone(),
         port: args.port,
     })?;
     let url = server.url();

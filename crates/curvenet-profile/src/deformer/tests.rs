@@ -356,3 +356,41 @@ fn unreached_components_stay_at_rest() {
     assert!(moved / diagonal(&mesh) < 1e-4);
     assert_eq!(held, 0.0);
 }
+
+#[test]
+fn pose_frames_are_the_rest_frames_turned_with_the_pose() {
+    let mesh = grid(20, Tess::Quads);
+    let cn = cross(0.3);
+    let d = bind(&mesh, &cn);
+    let (samples, frames) = d.pose_frames(&cn.points, None).unwrap();
+    assert_eq!(samples.len(), d.rest_samples().len());
+    let rest = d.rest_frames();
+    assert_eq!(frames.curves.len(), rest.curves.len());
+    use crate::frames::SegmentFrame;
+    let pairs = |a: &Frames, b: &Frames| -> Vec<(SegmentFrame, SegmentFrame)> {
+        a.curves
+            .iter()
+            .zip(&b.curves)
+            .flat_map(|(x, y)| x.segments.iter().copied().zip(y.segments.iter().copied()))
+            .collect()
+    };
+    for (posed, at_rest) in pairs(&frames, rest) {
+        assert!((posed.left.normal - at_rest.left.normal).length() < 1e-9);
+        assert!((posed.right.width - at_rest.right.width).abs() < 1e-9);
+    }
+    // A rigid motion turns every side normal and tangent with it: R v = f(v) - f(0).
+    let motion = rigid();
+    let turn = |v: DVec3| motion(v) - motion(DVec3::ZERO);
+    let (_, moved) = d.pose_frames(&pose(&cn, &motion), None).unwrap();
+    for (posed, at_rest) in pairs(&moved, rest) {
+        assert!((posed.tangent - turn(at_rest.tangent)).length() < 1e-5);
+        assert!((posed.left.normal - turn(at_rest.left.normal)).length() < 1e-5);
+        assert!((posed.right.normal - turn(at_rest.right.normal)).length() < 1e-5);
+    }
+    // Folding one side turns that side's frames and not the other's: the hinge.
+    let (_, folded) = d.pose_frames(&pose(&cn, fold), None).unwrap();
+    let hinge = pairs(&folded, rest)
+        .iter()
+        .any(|(p, _)| p.left.normal.angle_between(p.right.normal) > 1.0);
+    assert!(hinge, "no segment's sides differ after the fold");
+}

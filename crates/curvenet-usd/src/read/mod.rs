@@ -10,18 +10,22 @@ use crate::error::UsdError;
 use crate::schema;
 use crate::tokens::UsdToken;
 use crate::value::{self, typed};
+use curvenet_geom::xform::slerp_as_usd;
 use curvenet_model::{JointPose, TimeRange};
-use glam::DMat4;
+use glam::{DMat4, DQuat};
 use openusd::gf;
 use openusd::sdf::Value;
-use openusd::usd::{self, AttributeQuery, TimeCode};
+use openusd::usd::{self, AttributeQuery, InterpolationType, TimeCode};
 use openusd_schemas::geom::XformCache;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
+mod blend_shapes;
 mod overlay;
+mod point_based;
 mod prims;
 mod raw;
+mod skel_binding;
 #[cfg(test)]
 mod tests;
 
@@ -164,6 +168,15 @@ impl StageReader {
             .map_err(|e| self.err_prop(prim, name, e))
     }
 
+    /// Whether some layer has an opinion on `prim.name`'s value (a default or time samples), as
+    /// opposed to a schema's fallback.
+    pub fn is_authored(&self, prim: &str, name: &str) -> bool {
+        self.stage
+            .attribute(format!("{prim}.{name}").as_str())
+            .is_ok_and(|a| a.has_authored_value().unwrap_or(false))
+            || self.sample_times(prim, name).is_ok_and(|t| !t.is_empty())
+    }
+
     fn typed<T: TryFrom<Value>>(
         &self,
         prim: &str,
@@ -274,44 +287,12 @@ impl StageReader {
             .is_ok_and(|names| names.iter().any(|n| n.as_str() == name))
     }
 
-    /// `prim.name`'s targets, or those of the nearest ancestor that authors the relationship
-    /// (UsdSkel's inherited bindings).
-    fn inherited_targets(
-        &self,
-        prim: &str,
-        name: &str,
-    ) -> Result<Option<(String, Vec<String>)>, UsdError> {
-        let mut at = Some(self.prim(prim)?);
-        while let Some(p) = at {
-            let path = p.path().to_string();
-            if path == "/" {
-                break;
-            }
-            if self.has_relationship(&path, name) {
-                return Ok(Some((path.clone(), self.targets(&path, name)?)));
-            }
-            at = p.parent();
-        }
-        Ok(None)
-    }
-
     fn type_name(&self, prim: &usd::Prim) -> String {
         prim.type_name()
             .ok()
             .flatten()
             .map(|t| t.as_str().to_string())
             .unwrap_or_default()
-    }
-
-    fn under_skel_root(&self, prim: &usd::Prim) -> bool {
-        let mut at = prim.parent();
-        while let Some(p) = at {
-            if self.type_name(&p) == "SkelRoot" {
-                return true;
-            }
-            at = p.parent();
-        }
-        self.type_name(prim) == "SkelRoot"
     }
 
     fn has_api(&self, prim: &usd::Prim, api: &str) -> bool {
@@ -428,14 +409,53 @@ impl StageReader {
             })
         };
         let t = get("translations", "float3[]")?;
-        let r = get("rotations", "quatf[]")?;
         let s = get("scales", "half3[]")?;
         let wrap = |name: &'static str| |m: String| UsdError::property(&self.file, anim, name, m);
+        let translations = value::vec3_array_f64(t, "float3[]").map_err(wrap("translations"))?;
+        let scales = value::vec3_array_f64(s, "half3[]").map_err(wrap("scales"))?;
         Ok(JointPose {
-            translations: value::vec3_array_f64(t, "float3[]").map_err(wrap("translations"))?,
-            rotations: value::quat_array(r, "quatf[]").map_err(wrap("rotations"))?,
-            scales: value::vec3_array_f64(s, "half3[]").map_err(wrap("scales"))?,
+            translations,
+            rotations: self.quats_at(anim, "rotations", time)?,
+            scales,
         })
+    }
+
+    /// A `quatf[]` at `time`, interpolated as USD interpolates quaternions
+    /// ([`curvenet_geom::xform::slerp_as_usd`]) rather than by openusd's normalising slerp.
+    fn quats_at(&mut self, prim: &str, name: &str, time: f64) -> Result<Vec<DQuat>, UsdError> {
+        let wanted = "quatf[]";
+        let file = self.file.clone();
+        let err = |m: String| UsdError::property(&file, prim, name, m);
+        let linear = self.stage.interpolation_type() == InterpolationType::Linear;
+        let bracket = match linear {
+            true => self
+                .query(prim, name)?
+                .attribute()
+                .bracketing_time_samples(TimeCode::new(time))
+                .map_err(|e| err(e.to_string()))?,
+            false => None,
+        };
+        let mut at = |t: f64| -> Result<Vec<DQuat>, UsdError> {
+            let v = self
+                .value_at(prim, name, t)?
+                .ok_or_else(|| err(format!("has no value ({wanted}) at time {t}")))?;
+            value::quat_array(v, wanted).map_err(err)
+        };
+        match bracket {
+            Some((lo, hi)) if lo < hi => {
+                let (a, b) = (at(lo)?, at(hi)?);
+                if a.len() != b.len() {
+                    // USD holds the earlier sample when array lengths differ.
+                    return Ok(a);
+                }
+                let u = (time - lo) / (hi - lo);
+                Ok(a.iter()
+                    .zip(&b)
+                    .map(|(&a, &b)| slerp_as_usd(a, b, u))
+                    .collect())
+            }
+            _ => at(time),
+        }
     }
 
     /// A prim's own (local) transform at stage time `time`, from its xformOps.

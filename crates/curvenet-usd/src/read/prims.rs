@@ -10,13 +10,11 @@ use crate::value::{self, typed};
 use curvenet_geom::PolyMesh;
 use curvenet_geom::{Boundary, Scheme, Tags, TriangleRule};
 use curvenet_model::{
-    AdjustmentPrim, AnimationPrim, Curvenet, CurvenetPrim, Influences, MeshPrim, NormalsPrimvar,
-    ProfileParams, Scene, SkelBinding, Skeleton, SkeletonPrim, WireParams,
+    AdjustmentPrim, AnimationPrim, Curvenet, CurvenetPrim, MeshPrim, NormalsPrimvar, ProfileParams,
+    Scene, Skeleton, SkeletonPrim, Unskinned, WireParams,
 };
 use glam::DMat4;
 use openusd::gf;
-use openusd::sdf::Value;
-use openusd::usd;
 
 impl StageReader {
     /// Reads everything the evaluator binds once; the first bad prim is an error.
@@ -41,33 +39,55 @@ impl StageReader {
                 .collect::<Vec<_>>()
         };
         let mut problems = Vec::new();
+        // An animation is a problem only for a skeleton bound to it: UsdSkel never reads a stray.
         let mut animations = Vec::new();
+        let mut unread_animations = Vec::new();
         for path in of_type("SkelAnimation") {
-            let joints = self
-                .tokens(&path, "joints")
-                .map(|joints| AnimationPrim { path, joints });
-            keep(joints, &mut animations, &mut problems);
+            keep(
+                self.read_animation(&path),
+                &mut animations,
+                &mut unread_animations,
+            );
         }
         let mut skeletons = Vec::new();
         for path in of_type("Skeleton") {
             keep(
-                self.read_skeleton(&path, &animations),
+                self.read_skeleton(&path, &animations, &unread_animations),
                 &mut skeletons,
                 &mut problems,
             );
         }
+        let mut unskinned = Vec::new();
         let mut meshes = Vec::new();
         for path in of_type("Mesh") {
             keep(
-                self.read_mesh(&path, &skeletons),
+                self.read_mesh(&path, &skeletons, &mut unskinned),
                 &mut meshes,
                 &mut problems,
             );
         }
+        let mut point_based = Vec::new();
+        let mut rigid = Vec::new();
+        for (path, ty) in &prims {
+            let ty = ty.as_str();
+            if ty == tokens::MESH
+                || ty == schema::CURVENET
+                || !tokens::BOUNDABLE_TYPES.contains(&ty)
+            {
+                continue;
+            }
+            if tokens::OTHER_POINT_BASED_TYPES.contains(&ty) {
+                let read = self.read_point_based(path, &skeletons, &mut unskinned);
+                keep_some(read, &mut point_based, &mut problems);
+            } else {
+                let read = self.read_rigid(path, &skeletons, &mut unskinned);
+                keep_some(read, &mut rigid, &mut problems);
+            }
+        }
         let mut curvenets = Vec::new();
         for path in of_type(schema::CURVENET) {
             keep(
-                self.read_curvenet(&path, &skeletons, &meshes),
+                self.read_curvenet(&path, &skeletons, &meshes, &mut unskinned),
                 &mut curvenets,
                 &mut problems,
             );
@@ -98,6 +118,9 @@ impl StageReader {
                 animations,
                 curvenets,
                 adjustments,
+                point_based,
+                rigid,
+                unskinned,
             },
             problems,
         ))
@@ -154,6 +177,21 @@ impl StageReader {
         Ok(t.iter().map(|t| t.as_str().to_string()).collect())
     }
 
+    /// A SkelAnimation; one without `joints` animates no joint (it may drive blend shapes only).
+    fn read_animation(&self, path: &str) -> Result<AnimationPrim, UsdError> {
+        let joints: Option<Vec<openusd::tf::Token>> =
+            self.typed(path, tokens::JOINTS, "token[]")?;
+        Ok(AnimationPrim {
+            path: path.to_string(),
+            joints: joints
+                .unwrap_or_default()
+                .iter()
+                .map(|t| t.as_str().to_string())
+                .collect(),
+            blend_shapes: self.animation_blend_shapes(path)?,
+        })
+    }
+
     fn matrices(&self, prim: &str, name: &str) -> Result<Option<Vec<DMat4>>, UsdError> {
         let m: Option<Vec<gf::Matrix4d>> = self.typed(prim, name, "matrix4d[]")?;
         let m: Option<Vec<DMat4>> = m.map(|m| m.into_iter().map(value::matrix).collect());
@@ -170,6 +208,7 @@ impl StageReader {
         &self,
         path: &str,
         animations: &[AnimationPrim],
+        unread_animations: &[UsdError],
     ) -> Result<SkeletonPrim, UsdError> {
         let joints = self.tokens(path, "joints")?;
         let bind = self
@@ -183,22 +222,31 @@ impl StageReader {
             };
             self.err_prop(path, prop, e)
         })?;
-        let animation = match self.inherited_targets(path, "skel:animationSource")? {
+        let sources = self.api_ancestors(&self.prim(path)?);
+        let animation = match self.found_targets(&sources, tokens::SKEL_ANIMATION_SOURCE)? {
             None => None,
             Some((owner, targets)) => match targets.first() {
                 None => None,
-                Some(target) => Some(
-                    animations
+                Some(target) => {
+                    if let Some(e) = unread_animations
                         .iter()
-                        .position(|a| &a.path == target)
-                        .ok_or_else(|| {
-                            self.err_prop(
-                                &owner,
-                                "skel:animationSource",
-                                format!("targets {target}, which is not a SkelAnimation"),
-                            )
-                        })?,
-                ),
+                        .find(|e| e.prim.as_deref() == Some(target.as_str()))
+                    {
+                        return Err(e.clone());
+                    }
+                    Some(
+                        animations
+                            .iter()
+                            .position(|a| &a.path == target)
+                            .ok_or_else(|| {
+                                self.err_prop(
+                                    &owner,
+                                    tokens::SKEL_ANIMATION_SOURCE,
+                                    format!("targets {target}, which is not a SkelAnimation"),
+                                )
+                            })?,
+                    )
+                }
             },
         };
         Ok(SkeletonPrim {
@@ -208,7 +256,30 @@ impl StageReader {
         })
     }
 
-    fn points(&self, prim: &str) -> Result<Vec<glam::Vec3>, UsdError> {
+    /// Whether `points` varies over time (two time samples or more).
+    pub(super) fn points_animated(&self, prim: &str) -> Result<bool, UsdError> {
+        Ok(self.sample_times(prim, tokens::POINTS)?.len() > 1)
+    }
+
+    /// A prim's `points` at stage time `time` (animated rest points).
+    pub fn points_at(&mut self, prim: &str, time: f64) -> Result<Vec<glam::Vec3>, UsdError> {
+        let v = self.value_at(prim, tokens::POINTS, time)?.ok_or_else(|| {
+            self.err_prop(prim, tokens::POINTS, format!("has no value at time {time}"))
+        })?;
+        let pts: Vec<gf::Vec3f> =
+            typed(v, "point3f[]").map_err(|m| self.err_prop(prim, tokens::POINTS, m))?;
+        let pts = value::vec3f_array(pts);
+        if let Some(i) = pts.iter().position(|p| !p.is_finite()) {
+            return Err(self.err_prop(
+                prim,
+                tokens::POINTS,
+                format!("point {i} is not finite at time {time}"),
+            ));
+        }
+        Ok(pts)
+    }
+
+    pub(super) fn points(&self, prim: &str) -> Result<Vec<glam::Vec3>, UsdError> {
         let mut v = self.value(prim, "points", None)?;
         if v.is_none() {
             // Only time samples: the rest shape is the earliest one.
@@ -227,7 +298,12 @@ impl StageReader {
         Ok(pts)
     }
 
-    fn read_mesh(&self, path: &str, skeletons: &[SkeletonPrim]) -> Result<MeshPrim, UsdError> {
+    fn read_mesh(
+        &self,
+        path: &str,
+        skeletons: &[SkeletonPrim],
+        unskinned: &mut Vec<Unskinned>,
+    ) -> Result<MeshPrim, UsdError> {
         let points = self.points(path)?;
         let counts: Vec<i32> = self.required(path, "faceVertexCounts", "int[]")?;
         let indices: Vec<i32> = self.required(path, "faceVertexIndices", "int[]")?;
@@ -255,11 +331,11 @@ impl StageReader {
             }
         };
         let subdiv_tags = self.read_subdiv_tags(path, n)?;
-        let normals = self.read_normals(path, n)?;
+        let normals = self.read_normals(path, n, indices.len())?;
         let orientation: Option<openusd::tf::Token> = self.typed(path, "orientation", "token")?;
         let left_handed = orientation.is_some_and(|o| o.as_str() == "leftHanded");
         let prim = self.prim(path)?;
-        let binding = self.read_binding(&prim, n, skeletons, true)?;
+        let binding = self.read_binding(&prim, n, skeletons, unskinned)?;
         Ok(MeshPrim {
             path: path.to_string(),
             mesh,
@@ -267,8 +343,8 @@ impl StageReader {
             subdiv_tags,
             normals,
             left_handed,
-            has_blend_shapes: binding.is_some()
-                && self.value(path, "skel:blendShapes", None)?.is_some(),
+            blend_shapes: self.read_blend_shapes(&prim, n, skeletons)?,
+            points_animated: self.points_animated(path)?,
             binding,
         })
     }
@@ -333,6 +409,7 @@ impl StageReader {
         &self,
         path: &str,
         num_points: usize,
+        face_vertices: usize,
     ) -> Result<Option<NormalsPrimvar>, UsdError> {
         for name in ["primvars:normals", "normals"] {
             let Some(v) = self.value(path, name, None)? else {
@@ -348,163 +425,19 @@ impl StageReader {
             let Ok(values) = typed::<Vec<gf::Vec3f>>(v, "normal3f[]") else {
                 continue;
             };
-            // Only per-point normals follow the points; others are left for the renderer.
-            if (interp == "vertex" || interp == "varying") && !indexed && values.len() == num_points
-            {
-                return Ok(Some(NormalsPrimvar {
-                    name: name.to_string(),
-                    values: value::vec3f_array(values),
-                }));
+            // Per-point and per-face-vertex normals follow the points, as UsdSkel skins them;
+            // uniform, constant and indexed ones are left as they are.
+            let per_point =
+                (interp == "vertex" || interp == "varying") && values.len() == num_points;
+            let face_varying = interp == "faceVarying" && values.len() == face_vertices;
+            if indexed || !(per_point || face_varying) {
+                return Ok(None);
             }
-            return Ok(None);
-        }
-        Ok(None)
-    }
-
-    /// A prim's UsdSkel binding, if it is skinned: SkelBindingAPI applied (and, for meshes, under
-    /// a SkelRoot, as UsdSkel requires), a bound skeleton, and joint influences.
-    fn read_binding(
-        &self,
-        prim: &usd::Prim,
-        num_points: usize,
-        skeletons: &[SkeletonPrim],
-        need_skel_root: bool,
-    ) -> Result<Option<SkelBinding>, UsdError> {
-        let path = prim.path().to_string();
-        if !self.has_api(prim, "SkelBindingAPI") || (need_skel_root && !self.under_skel_root(prim))
-        {
-            return Ok(None);
-        }
-        let Some((owner, targets)) = self.inherited_targets(&path, "skel:skeleton")? else {
-            return Ok(None);
-        };
-        let Some(target) = targets.first() else {
-            return Ok(None);
-        };
-        let skeleton = skeletons
-            .iter()
-            .position(|s| &s.path == target)
-            .ok_or_else(|| {
-                self.err_prop(
-                    &owner,
-                    "skel:skeleton",
-                    format!("targets {target}, which is not a Skeleton"),
-                )
-            })?;
-        let (ji, jw) = ("primvars:skel:jointIndices", "primvars:skel:jointWeights");
-        let indices: Option<Vec<i32>> = self.typed(&path, ji, "int[]")?;
-        let weights: Option<Vec<f32>> = self.typed(&path, jw, "float[]")?;
-        let (indices, weights) = match (indices, weights) {
-            (None, None) => return Ok(None),
-            (Some(i), Some(w)) => (i, w),
-            (None, Some(_)) => {
-                return Err(self.err_prop(&path, ji, "is missing while jointWeights is authored"))
-            }
-            (Some(_), None) => {
-                return Err(self.err_prop(&path, jw, "is missing while jointIndices is authored"))
-            }
-        };
-        let interp: Option<openusd::tf::Token> = self.metadata(&path, ji, "interpolation")?;
-        let rigid = match interp.as_ref().map(|t| t.as_str()) {
-            Some("constant") => true,
-            Some("vertex") | None => false,
-            Some(other) => {
-                return Err(self.err_prop(
-                    &path,
-                    ji,
-                    format!("has interpolation \"{other}\"; UsdSkel needs vertex or constant"),
-                ))
-            }
-        };
-        let element_size: Option<i32> = self.metadata(&path, ji, "elementSize")?;
-        let element_size_w: Option<i32> = self.metadata(&path, jw, "elementSize")?;
-        if element_size.unwrap_or(1) != element_size_w.unwrap_or(1) {
-            return Err(self.err_prop(&path, jw, "has a different elementSize from jointIndices"));
-        }
-        let skel = &skeletons[skeleton].skeleton;
-        let joint_map = match self.inherited_value(prim, "skel:joints")? {
-            None => None,
-            Some((owner, v)) => {
-                let names: Vec<openusd::tf::Token> =
-                    typed(v, "token[]").map_err(|m| self.err_prop(&owner, "skel:joints", m))?;
-                let mut map = Vec::with_capacity(names.len());
-                for n in &names {
-                    map.push(skel.joint_index(n.as_str()).ok_or_else(|| {
-                        self.err_prop(
-                            &owner,
-                            "skel:joints",
-                            format!("names joint {n}, which {target} does not have"),
-                        )
-                    })?);
-                }
-                Some(map)
-            }
-        };
-        let influences = Influences::new(
-            &indices,
-            &weights,
-            element_size.unwrap_or(1).into(),
-            rigid,
-            num_points,
-            joint_map.as_deref(),
-            skel.len(),
-        )
-        .map_err(|e| {
-            let prop = match e {
-                curvenet_model::InfluenceError::NonFiniteWeight { .. } => jw,
-                curvenet_model::InfluenceError::LengthMismatch { .. } => jw,
-                _ => ji,
-            };
-            self.err_prop(&path, prop, e)
-        })?;
-        let method: Option<openusd::tf::Token> =
-            self.typed(&path, "skel:skinningMethod", "token")?;
-        if let Some(m) = method.filter(|m| m.as_str() != "classicLinear") {
-            return Err(self.err_prop(
-                &path,
-                "skel:skinningMethod",
-                format!("\"{m}\" is not supported yet; only classicLinear"),
-            ));
-        }
-        let geom_bind = match self.value(&path, "primvars:skel:geomBindTransform", None)? {
-            None => DMat4::IDENTITY,
-            Some(v) => {
-                let m: gf::Matrix4d = typed(v, "matrix4d")
-                    .map_err(|m| self.err_prop(&path, "primvars:skel:geomBindTransform", m))?;
-                let m = value::matrix(m);
-                if !m.is_finite() {
-                    return Err(self.err_prop(
-                        &path,
-                        "primvars:skel:geomBindTransform",
-                        "is not finite",
-                    ));
-                }
-                m
-            }
-        };
-        Ok(Some(SkelBinding {
-            skeleton,
-            influences,
-            geom_bind,
-        }))
-    }
-
-    /// An attribute's value on `prim` or its nearest ancestor that authors it.
-    fn inherited_value(
-        &self,
-        prim: &usd::Prim,
-        name: &str,
-    ) -> Result<Option<(String, Value)>, UsdError> {
-        let mut at = Some(prim.clone());
-        while let Some(p) = at {
-            let path = p.path().to_string();
-            if path == "/" {
-                break;
-            }
-            if let Some(v) = self.value(&path, name, None)? {
-                return Ok(Some((path, v)));
-            }
-            at = p.parent();
+            return Ok(Some(NormalsPrimvar {
+                name: name.to_string(),
+                values: value::vec3f_array(values),
+                face_varying,
+            }));
         }
         Ok(None)
     }
@@ -514,6 +447,7 @@ impl StageReader {
         path: &str,
         skeletons: &[SkeletonPrim],
         meshes: &[MeshPrim],
+        unskinned: &mut Vec<Unskinned>,
     ) -> Result<CurvenetPrim, UsdError> {
         let points = self.points(path)?;
         let indices: Vec<i32> = self
@@ -583,7 +517,7 @@ impl StageReader {
             }
         };
         let prim = self.prim(path)?;
-        let binding = self.read_binding(&prim, curvenet.points.len(), skeletons, false)?;
+        let binding = self.read_binding(&prim, curvenet.points.len(), skeletons, unskinned)?;
         Ok(CurvenetPrim {
             path: path.to_string(),
             curvenet,
@@ -600,6 +534,19 @@ fn spelled_out(prop: &str, e: &impl std::fmt::Display) -> String {
     match message.starts_with('[') {
         true => format!("{prop}{message}"),
         false => format!("{prop} {message}"),
+    }
+}
+
+/// [`keep`] for readers that skip prims they have nothing to do with.
+fn keep_some<T>(
+    read: Result<Option<T>, UsdError>,
+    into: &mut Vec<T>,
+    problems: &mut Vec<UsdError>,
+) {
+    match read {
+        Ok(Some(v)) => into.push(v),
+        Ok(None) => {}
+        Err(e) => problems.push(e),
     }
 }
 

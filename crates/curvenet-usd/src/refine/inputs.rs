@@ -113,7 +113,7 @@ pub fn read_refine_inputs(reader: &StageReader, path: &str) -> Result<RefineInpu
             point_samples.push((t, FloatArray::from_value(&v)));
         }
     }
-    let holes = match authored(reader, path, HOLE_INDICES) {
+    let holes = match reader.is_authored(path, HOLE_INDICES) {
         true => reader
             .value(path, HOLE_INDICES, None)?
             .map(|v| crate::value::typed(v, "int[]"))
@@ -137,15 +137,6 @@ pub fn read_refine_inputs(reader: &StageReader, path: &str) -> Result<RefineInpu
     })
 }
 
-/// Whether some layer has an opinion on `prim.name`'s value (a default or time samples).
-fn authored(reader: &StageReader, prim: &str, name: &str) -> bool {
-    reader
-        .stage()
-        .attribute(format!("{prim}.{name}").as_str())
-        .is_ok_and(|a| a.has_authored_value().unwrap_or(false))
-        || reader.sample_times(prim, name).is_ok_and(|t| !t.is_empty())
-}
-
 fn primvars(
     reader: &StageReader,
     path: &str,
@@ -166,7 +157,7 @@ fn primvars(
             continue;
         }
         // Schema attributes are listed with their fallbacks; only opinions need refining.
-        if name == JOINT_INDICES || name == JOINT_WEIGHTS || !authored(reader, path, &name) {
+        if name == JOINT_INDICES || name == JOINT_WEIGHTS || !reader.is_authored(path, &name) {
             continue;
         }
         let type_name = attr

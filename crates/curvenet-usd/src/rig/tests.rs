@@ -32,6 +32,7 @@ fn binding() -> BindingSpec {
         element_size: 1,
         indices: vec![0, 0, 1, 1],
         weights: vec![1.0; 4],
+        geom_bind: glam::DMat4::IDENTITY,
     }
 }
 
@@ -50,6 +51,7 @@ fn full_spec() -> CurvenetSpec {
         deformer: Some("wire".into()),
         rest_pose: Some("preceding".into()),
         binding: Some(Some(binding())),
+        settings: Vec::new(),
     }
 }
 
@@ -126,17 +128,23 @@ fn removing_the_binding_takes_its_properties_and_the_api_off() {
 }
 
 #[test]
-fn a_binding_keeps_an_authored_geom_bind_transform() {
-    let (_dir, _stage, rig) = stage();
+fn a_binding_authors_its_geom_bind_transform_over_any_other() {
+    let (_dir, stage, rig) = stage();
     write(&rig, &full_spec());
     let text = std::fs::read_to_string(&rig).unwrap();
     let moved = text.replace("(0.0, 0.0, 0.0, 1.0))", "(5.0, 0.0, 0.0, 1.0))");
     assert_ne!(text, moved);
     std::fs::write(&rig, &moved).unwrap();
-    write(&rig, &full_spec());
-    assert!(std::fs::read_to_string(&rig)
-        .unwrap()
-        .contains("(5.0, 0.0, 0.0, 1.0))"));
+    let place = glam::DMat4::from_translation(glam::DVec3::new(0.0, 2.0, 0.0));
+    let spec = CurvenetSpec {
+        binding: Some(Some(BindingSpec {
+            geom_bind: place,
+            ..binding()
+        })),
+        ..full_spec()
+    };
+    write(&rig, &spec);
+    assert_eq!(read_net(&stage).binding.unwrap().geom_bind, place);
 }
 
 #[test]
@@ -252,4 +260,50 @@ fn only_editable_layer_formats_are_accepted() {
         .err()
         .unwrap();
     assert!(e.message.contains(".usdz cannot be edited"), "{e}");
+}
+
+#[test]
+fn settings_are_authored_as_the_schema_declares_them_and_override_the_tokens() {
+    use curvenet_model::{Param, ParamValue};
+    let (_dir, stage, rig) = stage();
+    let spec = CurvenetSpec {
+        settings: vec![
+            (
+                Param::Deformer,
+                ParamValue::Deformer(DeformerMethod::Profile),
+            ),
+            (Param::Order, ParamValue::Int(3)),
+            (Param::Envelope, ParamValue::Float(0.25)),
+            (Param::WireSplineScales, ParamValue::Floats(vec![0.5])),
+        ],
+        ..full_spec()
+    };
+    write(&rig, &spec);
+    let net = read_net(&stage);
+    // `deformer: wire` in the spec, then the setting: the setting wins.
+    assert_eq!(net.curvenet.deformer, DeformerMethod::Profile);
+    assert_eq!(net.curvenet.order, 3);
+    assert_eq!(net.curvenet.envelope, 0.25);
+    assert_eq!(net.curvenet.wire.spline_scales, vec![0.5]);
+    let text = std::fs::read_to_string(&rig).unwrap();
+    for line in [
+        "uniform int curvenet:order = 3",
+        "float curvenet:envelope = 0.25",
+        "float[] curvenet:wire:splineScales = [0.5]",
+    ] {
+        assert!(text.contains(line), "{line} in {text}");
+    }
+    assert!(!text.contains("uniform float curvenet:envelope"), "{text}");
+    let reader = StageReader::open(&stage).unwrap();
+    assert_eq!(
+        reader.authored_settings(NET).unwrap(),
+        vec![
+            Param::Basis,
+            Param::Deformer,
+            Param::RestPose,
+            Param::Order,
+            Param::Envelope,
+            Param::WireSplineScales
+        ]
+    );
 }

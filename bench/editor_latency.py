@@ -1,0 +1,183 @@
+"""Editor latency: `curvenet edit` driven over HTTP as the page drives it, on this machine.
+
+    tools/pyenv.sh bench/editor_latency.py [--binary target/release/curvenet] [--points 50000] [--repeat 20]
+
+Starts the real server (`curvenet edit --no-open --port 0`) and times, with one keep-alive
+connection as a browser holds:
+  * the arm example (examples/arm, copied): a knot slide's round trip as the page makes it after
+    a drag, i.e. `POST /api/op` (the operation, then the deformers re-bind on the pending state),
+    `GET /api/scene` (the curvenets as edited) and `GET /api/frame` of the current frame
+    (evaluated anew: every frame is stale after an edit); the slide alternates +d / -d so the
+    knot stays near where it started;
+  * a frame fetch on bench/skinning.py's tube (--points, skinned by 32 joints with 4 influences)
+    with and without its profile curvenet (five rings and a line, `restPose = preceding`): the
+    first fetch of each frame (evaluate + encode + transfer) and a fetch of a frame already
+    served (transfer of the cached bytes);
+  * the same knot slide round trip on the tube with the profile curvenet (a 50k-point re-bind).
+The tube is laid out as a shot is: shot.usda sublayers an (empty) rig.usda, which the editor
+edits, over the generated tube.usdc (a layer sublayered under the one defining the curvenet
+would be weaker than it, and the edit would not show).
+Prints the median and best of --repeat runs, in milliseconds. Goals (issue 13): a knot slide on
+the arm within 100 ms; a 50k-point frame served within 20 ms.
+Needs a release build: cargo build --ignore-rust-version --release -p curvenet-cli --features opensubdiv
+"""
+
+import argparse
+import http.client
+import json
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from urllib.parse import parse_qs, urlparse
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from skinning import REPO, build_stage  # noqa: E402  (one home for the benchmark tube)
+from pxr import Sdf  # noqa: E402  (after skinning, which points usd-core at the schema plugin)
+
+
+def tube_shot(tmp, name, points, frames, profile):
+    """NAME.usdc (the tube), rig_NAME.usda (empty) and shot_NAME.usda sublayering both, with the
+    tube's stage metadata; returns (shot, rig, points)."""
+    model = tmp / f"{name}.usdc"
+    n = build_stage(model, points, frames, 4, 32, profile=profile)
+    rig = tmp / f"rig_{name}.usda"
+    Sdf.Layer.CreateNew(str(rig)).Save()
+    shot = Sdf.Layer.CreateNew(str(tmp / f"shot_{name}.usda"))
+    src = Sdf.Layer.FindOrOpen(str(model))
+    for key in src.pseudoRoot.ListInfoKeys():
+        if key != "subLayers":
+            shot.pseudoRoot.SetInfo(key, src.pseudoRoot.GetInfo(key))
+    shot.subLayerPaths = [rig.name, model.name]
+    shot.Save()
+    return Path(shot.realPath), rig, n
+
+
+class Editor:
+    """A running `curvenet edit` and one persistent connection to it."""
+
+    def __init__(self, binary, stage, layer):
+        self.proc = subprocess.Popen(
+            [str(binary), "edit", str(stage), "--layer", str(layer), "--no-open", "--port", "0"],
+            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL, text=True)
+        url = urlparse(self.proc.stdout.readline().strip())
+        if not url.port:
+            self.close()
+            sys.exit(f"curvenet edit {stage} did not print its URL")
+        self.token = parse_qs(url.query)["token"][0]
+        self.conn = http.client.HTTPConnection("127.0.0.1", url.port)
+
+    def request(self, method, path, body=None):
+        headers = {"X-Curvenet-Token": self.token}
+        if body is not None:
+            headers["Content-Type"] = "application/json"
+            body = json.dumps(body)
+        self.conn.request(method, path, body=body, headers=headers)
+        r = self.conn.getresponse()
+        data = r.read()
+        if r.status != 200:
+            sys.exit(f"{method} {path}: {r.status} {data[:300]!r}")
+        return data
+
+    def timed(self, method, path, body=None):
+        t0 = time.perf_counter()
+        data = self.request(method, path, body)
+        return time.perf_counter() - t0, data
+
+    def close(self):
+        self.proc.kill()
+        self.proc.wait()
+
+
+def first_knot(editor, net):
+    scene = json.loads(editor.request("GET", "/api/scene"))
+    c = next(c for c in scene["curvenets"] if c["path"] == net)
+    return c["knots"][0]
+
+
+def slide_round_trips(editor, net, time_code, by, repeat):
+    """(op, scene, frame, total) seconds per round trip."""
+    knot = first_knot(editor, net)
+    before = editor.request("GET", f"/api/frame?t={time_code}")
+    out = []
+    for i in range(repeat):
+        d = by if i % 2 == 0 else [-x for x in by]
+        op, _ = editor.timed("POST", "/api/op", {"op": "slide", "curvenet": net, "knot": knot, "by": d})
+        scene, _ = editor.timed("GET", "/api/scene?meshes=0")
+        frame, data = editor.timed("GET", f"/api/frame?t={time_code}")
+        if i == 0 and data == before:
+            sys.exit(f"{net}: the slide did not change frame {time_code}; nothing to measure")
+        out.append((op, scene, frame, op + scene + frame))
+    return out
+
+
+def frame_fetches(editor, times):
+    """(first fetch, cached fetch, bytes) per time code."""
+    out = []
+    for t in times:
+        first, data = editor.timed("GET", f"/api/frame?t={t}")
+        cached, _ = editor.timed("GET", f"/api/frame?t={t}")
+        out.append((first, cached, len(data)))
+    return out
+
+
+def ms(values):
+    return f"{1e3 * statistics.median(values):8.1f} {1e3 * min(values):8.1f}"
+
+
+def report_slides(name, rows):
+    print(f"{name}")
+    for k, label in enumerate(["POST /api/op (edit + re-bind)", "GET /api/scene?meshes=0", "GET /api/frame (evaluate)",
+                               "round trip"]):
+        print(f"  {label:34}{ms([r[k] for r in rows])}")
+
+
+def report_frames(name, rows):
+    print(f"{name} ({rows[0][2] / 1e6:.2f} MB per frame)")
+    print(f"  {'first fetch (evaluate + send)':34}{ms([r[0] for r in rows])}")
+    print(f"  {'cached fetch (send)':34}{ms([r[1] for r in rows])}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--binary", default=str(REPO / "target" / "release" / "curvenet"))
+    ap.add_argument("--points", type=int, default=50000)
+    ap.add_argument("--repeat", type=int, default=20)
+    args = ap.parse_args()
+    if not Path(args.binary).exists():
+        sys.exit(f"no binary at {args.binary}: "
+                 "cargo build --ignore-rust-version --release -p curvenet-cli --features opensubdiv")
+    print(f"{'milliseconds':36}{'median':>8} {'best':>8}")
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        arm = tmp / "arm"
+        arm.mkdir()
+        for p in (REPO / "examples" / "arm").iterdir():
+            if p.is_file():
+                shutil.copy(p, arm / p.name)
+        ed = Editor(args.binary, arm / "shot.usda", arm / "rig.usda")
+        try:
+            report_slides("arm: knot slide at frame 24",
+                          slide_round_trips(ed, "/Arm/ElbowNet", 24, [0.03, 0.0, 0.0], args.repeat))
+            report_frames("arm: frame", frame_fetches(ed, range(1, 1 + min(args.repeat, 48))))
+        finally:
+            ed.close()
+        frames = args.repeat + 1
+        for profile in (False, True):
+            stage, rig, n = tube_shot(tmp, "tube_profile" if profile else "tube_skin", args.points, frames, profile)
+            ed = Editor(args.binary, stage, rig)
+            try:
+                what = "skinning + profile curvenet" if profile else "skinning"
+                report_frames(f"tube, {n} points, {what}: frame", frame_fetches(ed, range(1, frames)))
+                if profile:
+                    report_slides(f"tube, {n} points, {what}: knot slide at frame 1",
+                                  slide_round_trips(ed, "/Bench/Net", 1, [0.05, 0.0, 0.0], max(3, args.repeat // 4)))
+            finally:
+                ed.close()
+
+
+if __name__ == "__main__":
+    main()
