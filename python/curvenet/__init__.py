@@ -101,8 +101,8 @@ def bake(
     range). ``step`` is ``--step``: time codes between samples (0.25 for four motion-blur
     samples per time code). ``chunk``,
     ``chunk_index`` and ``stitch`` are ``--chunk``, ``--chunk-index`` and ``--stitch``.
-    Releases the GIL. Ctrl-C takes effect when the bake returns (the library has no way to
-    cancel one yet); the output is written atomically either way.
+    Releases the GIL. Ctrl-C (any exception a signal handler raises) stops the bake between
+    frames and is raised here, with nothing written; the output is written atomically.
     """
     if frames is not None:
         start, end = frames

@@ -17,6 +17,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::ffi::OsString;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 
 /// A `curvenet.Error` subclass (defined in `curvenet/_errors.py`, so Python code can subclass and
@@ -63,6 +64,10 @@ fn usd_error(py: Python<'_>, e: &UsdError) -> PyErr {
 fn eval_error(py: Python<'_>, e: &EvalError) -> PyErr {
     match e {
         EvalError::Usd(u) => usd_error(py, u),
+        // Only a Python signal handler stops a bake here, and its own exception is raised.
+        EvalError::Cancelled { file, .. } => {
+            error(py, "Error", e.to_string(), Some(file), None, None)
+        }
         EvalError::Deformer { file, prim, .. } => error(
             py,
             "DeformerError",
@@ -219,8 +224,27 @@ fn bake(
         }),
     };
     // Paths in, a report out: the bake opens its own stage on this thread, so the GIL can go.
-    // Ctrl-C is seen only when it returns: the bake API has no way to be cancelled yet.
-    let report = py.detach(|| bake_with(&stage, &out, sampling, chunking, |_, _| {}));
+    // After each frame it is taken back for a moment to run Python's signal handlers: Ctrl-C
+    // (KeyboardInterrupt, or whatever a handler raises) stops the bake before it writes.
+    let mut raised = None;
+    let report = py.detach(|| {
+        bake_with(
+            &stage,
+            &out,
+            sampling,
+            chunking,
+            |_, _| match Python::attach(|py| py.check_signals()) {
+                Ok(()) => ControlFlow::Continue(()),
+                Err(e) => {
+                    raised = Some(e);
+                    ControlFlow::Break(())
+                }
+            },
+        )
+    });
+    if let Some(e) = raised {
+        return Err(e);
+    }
     let report = report.map_err(|e| eval_error(py, &e))?;
     json_text(&report)
 }

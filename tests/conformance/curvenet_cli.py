@@ -2,7 +2,9 @@
 
 import json
 import os
+import signal
 import subprocess
+import time
 from pathlib import Path
 
 from pxr import Usd, UsdGeom
@@ -70,3 +72,18 @@ def meshes(stage):
 def frames(stage):
     start, end = stage.GetStartTimeCode(), stage.GetEndTimeCode()
     return [start + i for i in range(int(end - start) + 1)]
+
+
+def interrupted(cmd, tmp_path, ready):
+    """Run `cmd` in `tmp_path`, wait for the line `ready` on its stdout (if given), give it 1.5 s
+    of work, send it SIGINT (Ctrl-C) and return its exit code, stdout, stderr and the names of
+    the files then in `tmp_path`."""
+    proc = subprocess.Popen([str(c) for c in cmd], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, cwd=tmp_path)
+    if ready:
+        assert proc.stdout.readline().strip() == ready
+    time.sleep(1.5)
+    assert proc.poll() is None, "the bake ended before it could be interrupted: give it more samples"
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    return proc.returncode, out, err, sorted(p.name for p in tmp_path.iterdir())

@@ -112,3 +112,16 @@ def test_written_files_follow_the_umask_and_rewrites_keep_their_mode(tmp_path):
         assert mode(tmp_path / "private.usda") == 0o600
     finally:
         os.umask(old)
+
+
+# 23,501 samples of the arm: far more than 1.5 s of work, and the bake holds them in memory.
+LONG_BAKE = ["--frames", "1:48", "--step", "0.002"]
+
+
+def test_ctrl_c_stops_a_bake_between_frames_and_writes_nothing(tmp_path):
+    code, _, err, left = cli.interrupted(
+        [cli.binary(), "bake", cli.EXAMPLE_SHOT, "-o", tmp_path / "baked.usda", *LONG_BAKE],
+        tmp_path, None)
+    assert code == 130, err
+    assert "bake stopped after" in err and "not written" in err, err
+    assert left == [], left

@@ -300,3 +300,18 @@ def test_the_wheel_installs_into_a_fresh_venv(tmp_path):
     assert out.stdout.strip() == "48.0"
     help_ = subprocess.run([str(env_dir / "bin" / "curvenet"), "--help"], capture_output=True, text=True)
     assert help_.returncode == 0 and "Usage: curvenet" in help_.stdout
+
+
+def test_ctrl_c_stops_a_bake_with_keyboard_interrupt_and_writes_nothing(tmp_path):
+    script = f"""
+import sys, curvenet
+print("baking", flush=True)
+try:
+    curvenet.bake({str(ARM / "shot.usda")!r}, "baked.usda", frames=(1, 48), step=0.002)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+    sys.exit(3)
+"""
+    code, out, err, left = cli.interrupted([sys.executable, "-c", script], tmp_path, "baking")
+    assert (code, out.strip()) == (3, "interrupted"), err
+    assert left == [], left

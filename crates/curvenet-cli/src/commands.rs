@@ -4,9 +4,13 @@
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use curvenet_eval::bake::{bake_with, ChunkPart, Chunking, Sampling};
+use curvenet_eval::EvalError;
 use std::io::IsTerminal;
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
 
 const EXAMPLES: &str = "\
 Examples:
@@ -256,6 +260,20 @@ fn parse_frames(s: &str) -> Result<(f64, f64)> {
     Ok((a, b))
 }
 
+/// Set by Ctrl-C from now on, so that a bake stops between frames and writes nothing half-done
+/// instead of dying mid-write. Installed once per process (the Python package's `curvenet`
+/// command runs the CLI in-process); if a host already handles SIGINT, its handler stays.
+fn interrupted() -> Arc<AtomicBool> {
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let set = flag.clone();
+        let _ = ctrlc::set_handler(move || set.store(true, Ordering::Relaxed));
+        flag
+    })
+    .clone()
+}
+
 fn run_bake(
     stage: PathBuf,
     output: PathBuf,
@@ -276,12 +294,24 @@ fn run_bake(
     } else {
         indicatif::ProgressBar::hidden()
     };
+    let stop = interrupted();
     let report = bake_with(&stage, &output, sampling, chunking, |done, total| {
         bar.set_length(total as u64);
         bar.set_position(done as u64);
+        match stop.load(Ordering::Relaxed) {
+            true => ControlFlow::Break(()),
+            false => ControlFlow::Continue(()),
+        }
     });
     bar.finish_and_clear();
-    let report = report?;
+    let report = match report {
+        Err(e @ EvalError::Cancelled { .. }) => {
+            eprintln!("curvenet: {e}");
+            // 128 + SIGINT, as a shell reports a command Ctrl-C ended.
+            return Ok(ExitCode::from(130));
+        }
+        r => r?,
+    };
     for w in &report.warnings {
         eprintln!("curvenet: warning: {w}");
     }

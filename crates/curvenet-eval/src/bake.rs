@@ -6,6 +6,7 @@ use crate::evaluator::{Deformed, Evaluator, Moved};
 use crate::EvalError;
 use curvenet_usd::bake::{write_bake_as, write_clip_manifest, BakeLayer, BakeOutput, BakedPrim};
 use curvenet_usd::{tokens, UsdError};
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -108,23 +109,26 @@ pub fn manifest_path(out: &Path) -> PathBuf {
     out.with_file_name(format!("{stem}.manifest.usda"))
 }
 
-/// Bakes `frames` of `stage` into `out`; `progress` hears about each finished frame.
+/// Bakes `frames` of `stage` into `out`; `progress` hears about each finished frame (done,
+/// total) and stops the bake by answering [`ControlFlow::Break`]: the bake then ends with
+/// [`EvalError::Cancelled`] before it writes the file it was evaluating frames for.
 pub fn bake(
     stage: &Path,
     out: &Path,
     sampling: Sampling,
-    progress: impl FnMut(usize, usize),
+    progress: impl FnMut(usize, usize) -> ControlFlow<()>,
 ) -> Result<BakeReport, EvalError> {
     bake_with(stage, out, sampling, None, progress)
 }
 
-/// Bakes, optionally in value-clip chunks (see [`Chunking`]).
+/// Bakes, optionally in value-clip chunks (see [`Chunking`]). A cancelled chunked bake keeps the
+/// chunks it finished (each a whole clip, which a later `ChunkPart::One` need not redo).
 pub fn bake_with(
     stage: &Path,
     out: &Path,
     sampling: Sampling,
     chunking: Option<Chunking>,
-    mut progress: impl FnMut(usize, usize),
+    mut progress: impl FnMut(usize, usize) -> ControlFlow<()>,
 ) -> Result<BakeReport, EvalError> {
     // Fail before the work, not after it: a long bake must not end on a missing directory.
     curvenet_usd::write::check_output(out)?;
@@ -136,7 +140,7 @@ pub fn bake_with(
     };
     let all = job.frames.clone();
     let Some(chunking) = chunking else {
-        let layer = job.evaluate(stage, &all, &mut progress, &mut seconds)?;
+        let layer = job.evaluate(out, stage, &all, &mut progress, &mut seconds)?;
         let report = job.report(out, &layer, Vec::new(), seconds);
         let clock = Instant::now();
         write_bake_as(out, layer, BakeOutput::Single)?;
@@ -174,6 +178,7 @@ pub fn bake_with(
     let mut written = Vec::new();
     for &k in &todo {
         let layer = job.evaluate(
+            &clips[k],
             stage,
             chunks[k],
             &mut |i, _| progress(total + i, all.len()),
@@ -359,11 +364,13 @@ impl Job {
         points.chain(moved).collect()
     }
 
+    /// Evaluates `frames` for the file `out`, asking `progress` after each whether to go on.
     fn evaluate(
         &mut self,
+        out: &Path,
         stage: &Path,
         frames: &[f64],
-        progress: &mut dyn FnMut(usize, usize),
+        progress: &mut dyn FnMut(usize, usize) -> ControlFlow<()>,
         seconds: &mut BakeTimings,
     ) -> Result<BakeLayer, EvalError> {
         let clock = Instant::now();
@@ -385,7 +392,13 @@ impl Job {
             for (slot, (_, xf)) in transform_slots.iter_mut().zip(frame.transforms) {
                 slot.transforms.push(xf);
             }
-            progress(i + 1, frames.len());
+            if progress(i + 1, frames.len()).is_break() {
+                return Err(EvalError::Cancelled {
+                    file: out.to_path_buf(),
+                    done: i + 1,
+                    total: frames.len(),
+                });
+            }
         }
         seconds.evaluate += clock.elapsed().as_secs_f64();
         Ok(self.layer(stage, frames, baked))

@@ -20,6 +20,13 @@ pub enum EvalError {
         param: Option<Param>,
         message: String,
     },
+    /// The caller stopped a bake (Ctrl-C) after `done` of the `total` frames meant for `file`,
+    /// which was not written.
+    Cancelled {
+        file: PathBuf,
+        done: usize,
+        total: usize,
+    },
 }
 
 impl EvalError {
@@ -28,6 +35,7 @@ impl EvalError {
         match self {
             EvalError::Usd(e) => e.prim.as_deref(),
             EvalError::Deformer { prim, .. } => Some(prim),
+            EvalError::Cancelled { .. } => None,
         }
     }
 
@@ -36,6 +44,7 @@ impl EvalError {
         match self {
             EvalError::Usd(e) => e.property.as_deref(),
             EvalError::Deformer { param, .. } => param.map(tokens::param_property),
+            EvalError::Cancelled { .. } => None,
         }
     }
 }
@@ -60,6 +69,11 @@ impl fmt::Display for EvalError {
                 Some(p) => UsdError::property(file, prim, tokens::param_property(*p), message),
                 None => UsdError::prim(file, prim, message),
             }
+            .fmt(f),
+            EvalError::Cancelled { file, done, total } => UsdError::file(
+                file,
+                format!("bake stopped after {done} of {total} frames; not written"),
+            )
             .fmt(f),
         }
     }

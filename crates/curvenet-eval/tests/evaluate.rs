@@ -248,3 +248,31 @@ fn the_profiled_arm_follows_its_curvenet() {
         }
     }
 }
+
+#[test]
+fn a_bake_stopped_by_its_progress_callback_writes_nothing() {
+    use curvenet_eval::bake::{bake, Sampling};
+    use std::ops::ControlFlow;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("baked.usda");
+    let mut heard = Vec::new();
+    let e = bake(&arm(), &out, Sampling::frames(1.0, 48.0), |done, total| {
+        heard.push((done, total));
+        match done {
+            3 => ControlFlow::Break(()),
+            _ => ControlFlow::Continue(()),
+        }
+    })
+    .unwrap_err();
+    assert_eq!(heard, [(1, 48), (2, 48), (3, 48)]);
+    assert!(matches!(
+        e,
+        curvenet_eval::EvalError::Cancelled {
+            done: 3,
+            total: 48,
+            ..
+        }
+    ));
+    assert!(e.to_string().contains("after 3 of 48 frames"), "{e}");
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
