@@ -222,6 +222,12 @@ impl Editor {
         Ok(self.view.frame(time, pose)?)
     }
 
+    /// Evaluates one frame playback is about to ask for ([`View::prefetch`]); false when none
+    /// is left.
+    pub fn prefetch(&mut self) -> bool {
+        self.view.prefetch()
+    }
+
     pub fn apply(&mut self, op: Op) -> Result<Value, ApiError> {
         // A gizmo drag is recorded as the key it makes, so undo and redo replay it exactly.
         let view = &mut self.view;

@@ -114,6 +114,11 @@ fn query<'a>(url: &'a str, key: &str) -> Option<&'a str> {
     })
 }
 
+/// How long the server waits for a request before it uses the pause to evaluate frames ahead:
+/// longer than the page takes to send the next of a burst (after an edit, the scene and then
+/// the frame), so that a burst is not held up by a frame nobody has asked for yet.
+const IDLE: std::time::Duration = std::time::Duration::from_millis(15);
+
 impl Server {
     /// Opens the editing session and binds `127.0.0.1:port` (0: any free port).
     pub fn start(config: &crate::Config) -> Result<Server, crate::StartError> {
@@ -172,10 +177,16 @@ impl Server {
         format!("http://127.0.0.1:{}/?token={}", self.port, self.token)
     }
 
-    /// Serves requests one at a time until the listener fails.
+    /// Serves requests one at a time until the listener fails. When none has come for
+    /// [`IDLE`], it evaluates the frames playback will ask for next, one per pause, so that a
+    /// request waits at most for one frame's evaluation.
     pub fn run(mut self) -> std::io::Result<()> {
         loop {
-            let mut request = self.http.recv()?;
+            let mut request = match self.http.recv_timeout(IDLE)? {
+                Some(r) => r,
+                None if self.editor.prefetch() => continue,
+                None => self.http.recv()?,
+            };
             let response = self.handle(&mut request);
             // A client that went away is not the server's problem.
             let _ = respond(request, response);

@@ -66,7 +66,13 @@ pub struct View {
     /// Encoded frames by time code bits and pose. A view is never changed, only replaced, so
     /// they stay true for its life.
     frames: HashMap<(u64, Pose), Rc<Vec<u8>>>,
+    /// The frame last asked for: [`View::prefetch`] evaluates the ones after it.
+    last_asked: Option<(f64, Pose)>,
 }
+
+/// How many frames after the one last asked for [`View::prefetch`] evaluates: two seconds of
+/// playback at 24 fps, 29 MB of a 50k-point mesh.
+const PREFETCH_AHEAD: u32 = 48;
 
 fn mat(m: DMat4) -> Vec<f64> {
     m.to_cols_array().to_vec()
@@ -122,6 +128,7 @@ impl View {
             problem,
             warnings,
             frames: HashMap::new(),
+            last_asked: None,
         })
     }
 
@@ -322,6 +329,36 @@ impl View {
     /// Frame `time` in `pose`, encoded as the module doc says; cached. A skinning frame carries
     /// the meshes only.
     pub fn frame(&mut self, time: f64, pose: Pose) -> Result<Rc<Vec<u8>>, UsdError> {
+        self.last_asked = Some((time, pose));
+        self.frame_at(time, pose)
+    }
+
+    /// Evaluates and caches one of the frames playback would ask for next — the frames after
+    /// the one last asked for, wrapping from the end to the start as the page's playback does —
+    /// and says whether there was one left to do. A server calls it when no request waits, so
+    /// that a heavy frame (the profile deformer on a large mesh takes tens of milliseconds) is
+    /// ready before it is asked for.
+    pub fn prefetch(&mut self) -> bool {
+        let Some((from, pose)) = self.last_asked else {
+            return false;
+        };
+        let (start, end) = (self.scene().time.start, self.scene().time.end);
+        let mut t = from;
+        for _ in 0..PREFETCH_AHEAD {
+            t = if t + 1.0 > end { start } else { t + 1.0 };
+            if t == from {
+                break;
+            }
+            if !self.frames.contains_key(&(t.to_bits(), pose)) {
+                // An error is cached in the frame, as when the page asks for it.
+                let _ = self.frame_at(t, pose);
+                return true;
+            }
+        }
+        false
+    }
+
+    fn frame_at(&mut self, time: f64, pose: Pose) -> Result<Rc<Vec<u8>>, UsdError> {
         let key = (time.to_bits(), pose);
         if let Some(f) = self.frames.get(&key) {
             return Ok(f.clone());
