@@ -13,7 +13,9 @@ connection as a browser holds:
     with and without its profile curvenet (five rings and a line, `restPose = preceding`): the
     first fetch of each frame (evaluate + encode + transfer) and a fetch of a frame already
     served (transfer of the cached bytes);
-  * the same knot slide round trip on the tube with the profile curvenet (a 50k-point re-bind).
+  * the same knot slide round trip on the tube with the profile curvenet (a 50k-point re-bind);
+  * then playback of its frames at 24 fps, as the play button asks for them: the server
+    evaluates the next frames in the pauses between requests, so each is sent from its cache.
 The tube is laid out as a shot is: shot.usda sublayers an (empty) rig.usda, which the editor
 edits, over the generated tube.usdc (a layer sublayered under the one defining the curvenet
 would be weaker than it, and the edit would not show).
@@ -124,6 +126,21 @@ def frame_fetches(editor, times):
     return out
 
 
+def playback(editor, times, rate=24.0):
+    """Seconds per fetch while playing `times` at `rate` frames per second, as the page's play
+    button asks for them: the first starts playback, each next one is due 1/rate later (or when
+    the previous one has come, if later). Between them the server evaluates frames ahead."""
+    editor.request("GET", f"/api/frame?t={times[0]}")
+    due = time.perf_counter()
+    out = []
+    for t in times[1:]:
+        due += 1.0 / rate
+        time.sleep(max(0.0, due - time.perf_counter()))
+        took, _ = editor.timed("GET", f"/api/frame?t={t}")
+        out.append(took)
+    return out
+
+
 def ms(values):
     return f"{1e3 * statistics.median(values):8.1f} {1e3 * min(values):8.1f}"
 
@@ -175,6 +192,9 @@ def main():
                 if profile:
                     report_slides(f"tube, {n} points, {what}: knot slide at frame 1",
                                   slide_round_trips(ed, "/Bench/Net", 1, [0.05, 0.0, 0.0], max(3, args.repeat // 4)))
+                    # After the slides every frame is stale again: play them from the start.
+                    print(f"tube, {n} points, {what}: playback at 24 fps after an edit")
+                    print(f"  {'fetch of each next frame':34}{ms(playback(ed, list(range(1, frames))))}")
             finally:
                 ed.close()
 

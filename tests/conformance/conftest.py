@@ -175,6 +175,21 @@ def validation_errors(stage):
     return validators, [e for e in errors if not e.HasNoError()]
 
 
+def new_bake_findings(source, baked):
+    """What Pixar's validators find on the stage `baked` (a bake of the file `source`) that they
+    find neither on the source nor on UsdSkel.BakeSkinning's bake of it. Both bakes retype the
+    SkelRoot as an Xform, and the prims below it keep SkelBindingAPI applied (deleting it would
+    be a finding of its own: a binding property without its API)."""
+    _, before = validation_errors(Usd.Stage.Open(str(source)))
+    pixar = Usd.Stage.Open(str(source))
+    pixar.SetEditTarget(pixar.GetSessionLayer())
+    assert UsdSkel.BakeSkinning(pixar.Traverse())
+    _, theirs = validation_errors(pixar)
+    key = lambda e: (e.GetIdentifier(), e.GetMessage())
+    known = {key(e) for e in before + theirs}
+    return [e for e in validation_errors(baked)[1] if key(e) not in known]
+
+
 def describe(errors):
     return "\n".join(f"{e.GetIdentifier()}: {e.GetMessage()}" for e in errors)
 

@@ -6,7 +6,7 @@ import pytest
 from pxr import Sdf, Usd, UsdGeom, UsdSkel
 
 import curvenet_cli as cli
-from conftest import describe, validation_errors
+from conftest import describe, new_bake_findings
 
 STAGES = [cli.ASSETS / "CesiumMan.usdz", cli.EXAMPLE_SHOT]
 
@@ -69,12 +69,9 @@ def test_baked_meshes_are_not_skinned_again(baked):
         assert all(cli.max_distance(a, b) == 0 for a, b in zip(before[m.GetPath()], after))
 
 
-def test_validation_reports_nothing_new(baked):
+def test_validation_reports_nothing_that_usdskels_own_bake_does_not(baked):
     src, out = baked
-    _, before = validation_errors(Usd.Stage.Open(str(src)))
-    _, after = validation_errors(Usd.Stage.Open(str(out)))
-    key = lambda e: (e.GetIdentifier(), e.GetMessage())
-    new = [e for e in after if key(e) not in {key(b) for b in before}]
+    new = new_bake_findings(src, Usd.Stage.Open(str(out)))
     assert not new, describe(new)
 
 

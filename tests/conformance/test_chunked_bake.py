@@ -8,7 +8,7 @@ import pytest
 from pxr import Usd
 
 import curvenet_cli as cli
-from conftest import describe, validation_errors
+from conftest import describe, new_bake_findings
 
 WIRE_SHOT = cli.EXAMPLE_SHOT.parent / "shot_wire.usda"
 PRIMS = ["/Arm/Mesh", "/Arm/ElbowNet"]
@@ -47,10 +47,7 @@ def test_parallel_chunks_stitch_to_the_single_bake(tmp_path, src):
             assert pb is not None and list(pa) == list(pb), f"{p} at frame {t}"
             assert a.GetPrimAtPath(p).GetAttribute("extent").Get(t) == b.GetPrimAtPath(p).GetAttribute("extent").Get(t)
     assert b.GetStartTimeCode() == a.GetStartTimeCode() and b.GetEndTimeCode() == a.GetEndTimeCode()
-    _, before = validation_errors(Usd.Stage.Open(str(src)))
-    _, after = validation_errors(b)
-    key = lambda e: (e.GetIdentifier(), e.GetMessage())
-    new = [e for e in after if key(e) not in {key(x) for x in before}]
+    new = new_bake_findings(src, b)
     assert not new, describe(new)
 
 

@@ -509,3 +509,29 @@ def test_normals_are_skinned_as_usdskel_skins_them(tmp_path, interpolation):
         assert err <= 1e-5, (t, err)
         moved = max(moved, max((Gf.Vec3d(g) - Gf.Vec3d(n)).GetLength() for g, n in zip(got, normals)))
     assert moved > 0.3, "the knee bends, so its normals turn"
+
+
+def test_the_baked_skel_root_is_an_xform_bounded_by_the_baked_prims_as_usdskel_bakes_it(tmp_path):
+    path = _with_other_prims(tmp_path)
+    source = Usd.Stage.Open(str(path))
+    # The asset's published bounds: stale once the character moves.
+    UsdGeom.ModelAPI(source.GetPrimAtPath("/World/Char")).SetExtentsHint(
+        Vt.Vec3fArray([Gf.Vec3f(-1, 0, -1), Gf.Vec3f(1, 3, 1)]))
+    source.GetRootLayer().Save()
+    run("bake", path, "-o", tmp_path / "out.usdc")
+    ours = open_fresh(tmp_path / "out.usdc")
+    pixar = Usd.Stage.Open(str(path))
+    pixar.SetEditTarget(pixar.GetSessionLayer())
+    assert UsdSkel.BakeSkinning(pixar.Traverse())
+    for stage in (ours, pixar):
+        assert stage.GetPrimAtPath("/World/Char").GetTypeName() == "Xform"
+    hint = ours.GetPrimAtPath("/World/Char").GetAttribute("extentsHint")
+    assert hint.Get(10) is None, "the stale hint is blocked"
+    purposes = UsdGeom.Imageable.GetOrderedPurposeTokens()
+    for t in range(21):
+        got, want = (UsdGeom.BBoxCache(t, purposes).ComputeWorldBound(s.GetPrimAtPath("/World/Char"))
+                     .ComputeAlignedRange() for s in (ours, pixar))
+        assert not want.IsEmpty()
+        size = want.GetSize().GetLength()
+        assert (got.GetMin() - want.GetMin()).GetLength() <= 1e-5 * size, (t, got, want)
+        assert (got.GetMax() - want.GetMax()).GetLength() <= 1e-5 * size, (t, got, want)

@@ -114,10 +114,10 @@ fn query<'a>(url: &'a str, key: &str) -> Option<&'a str> {
     })
 }
 
-/// How long the server waits for a request before it uses the pause to evaluate frames ahead:
-/// longer than the page takes to send the next of a burst (after an edit, the scene and then
-/// the frame), so that a burst is not held up by a frame nobody has asked for yet.
-const IDLE: std::time::Duration = std::time::Duration::from_millis(15);
+/// How long the server waits for a request before it uses the pause to evaluate the next frame:
+/// longer than the page takes to send the next request of a burst (the check and changes panels
+/// after a frame), short next to a frame of playback.
+const IDLE: std::time::Duration = std::time::Duration::from_millis(5);
 
 impl Server {
     /// Opens the editing session and binds `127.0.0.1:port` (0: any free port).
@@ -178,8 +178,7 @@ impl Server {
     }
 
     /// Serves requests one at a time until the listener fails. When none has come for
-    /// [`IDLE`], it evaluates the frames playback will ask for next, one per pause, so that a
-    /// request waits at most for one frame's evaluation.
+    /// [`IDLE`], it evaluates the frame playback will ask for next ([`Editor::prefetch`]).
     pub fn run(mut self) -> std::io::Result<()> {
         loop {
             let mut request = match self.http.recv_timeout(IDLE)? {

@@ -70,9 +70,11 @@ pub struct View {
     last_asked: Option<(f64, Pose)>,
 }
 
-/// How many frames after the one last asked for [`View::prefetch`] evaluates: two seconds of
-/// playback at 24 fps, 29 MB of a 50k-point mesh.
-const PREFETCH_AHEAD: u32 = 48;
+/// How many frames after the one last asked for [`View::prefetch`] evaluates. One: the server
+/// cannot stop an evaluation for a request, so a request that came while it evaluated a frame
+/// further ahead would wait for it; one ahead, played frames are all ready (a 50k-point frame
+/// with a profile curvenet takes 26 ms, a 24 fps frame lasts 42).
+const PREFETCH_AHEAD: u32 = 1;
 
 fn mat(m: DMat4) -> Vec<f64> {
     m.to_cols_array().to_vec()

@@ -8,22 +8,25 @@ fn arm() -> PathBuf {
 }
 
 #[test]
-fn prefetch_evaluates_the_frames_playback_asks_for_next_one_at_a_time() {
+fn prefetch_evaluates_the_frame_playback_asks_for_next() {
     let mut view = View::open(&arm(), &[]).unwrap();
     assert!(!view.prefetch(), "nothing asked for, nothing to prefetch");
     view.frame(24.0, Pose::Deformed).unwrap();
-    // The arm's range is 1..48: from 24, playback goes 25..48 then wraps to 1..23.
-    let mut done = 0;
-    while view.prefetch() {
-        done += 1;
-        assert!(done <= 47, "prefetch does not stop");
-    }
-    assert_eq!(done, 47);
-    // What it cached is what evaluating the frame afresh gives, wrapped frames included.
+    assert!(view.prefetch(), "frame 25");
+    assert!(!view.prefetch(), "one frame ahead is enough");
+    // From the range's end (the arm's is 1..48), playback wraps to its start.
+    view.frame(48.0, Pose::Deformed).unwrap();
+    assert!(view.prefetch(), "frame 1");
+    assert!(!view.prefetch());
+    // What it cached is what evaluating the frame afresh gives.
     let mut fresh = View::open(&arm(), &[]).unwrap();
-    for t in [25.0, 48.0, 1.0, 23.0] {
+    for t in [25.0, 1.0] {
         let prefetched = view.frame(t, Pose::Deformed).unwrap();
-        assert_eq!(*prefetched, *fresh.frame(t, Pose::Deformed).unwrap(), "frame {t}");
+        assert_eq!(
+            *prefetched,
+            *fresh.frame(t, Pose::Deformed).unwrap(),
+            "frame {t}"
+        );
     }
     // Asking for a frame of the other pose prefetches that pose.
     view.frame(10.0, Pose::Skinning).unwrap();

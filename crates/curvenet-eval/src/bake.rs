@@ -314,6 +314,7 @@ impl Job {
             up_axis: reader.root_metadata_token(tokens::UP_AXIS),
             meters_per_unit: reader.root_metadata_double(tokens::METERS_PER_UNIT),
             default_prim: reader.default_prim(),
+            skel_roots: reader.skel_roots_above(meshes.iter().map(|m| m.path.as_str())),
             meshes,
         }
     }

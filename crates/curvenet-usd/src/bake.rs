@@ -1,8 +1,9 @@
 //! Writing a baked layer: it sublayers the input (by relative path) and carries `over` specs with
 //! `points` (and `extent`, and per-point normals where the input has them) sampled at every baked
-//! frame, or for prims UsdSkel moves as a whole, `xformOp:transform`. The skinning that produced the points is switched off in the baked layer (no skeleton
-//! bound, influences blocked), so a UsdSkel-aware consumer does not deform the meshes a second
-//! time.
+//! frame, or for prims UsdSkel moves as a whole, `xformOp:transform`. The skinning that produced
+//! the points is switched off in the baked layer (SkelRoots retyped `Xform` as
+//! `UsdSkel.BakeSkinning` does, and per prim no skeleton bound, influences blocked), so a
+//! UsdSkel-aware consumer does not deform the prims a second time.
 //!
 //! Time-sample maps are written whole, once per attribute ([`crate::layer::Attribute::set_samples`]).
 //! The output is written to a temporary file beside the destination and renamed into place, so a
@@ -10,8 +11,10 @@
 
 use crate::error::UsdError;
 use crate::layer::{LayerFile, LayerHeader, Specs};
+use crate::read::SkelRootAbove;
 use crate::tokens::{
-    EXTENT, JOINT_INDICES, JOINT_WEIGHTS, POINTS, SKEL_SKELETON, XFORM_OP_ORDER, XFORM_OP_TRANSFORM,
+    self, EXTENT, JOINT_INDICES, JOINT_WEIGHTS, POINTS, SKEL_SKELETON, XFORM_OP_ORDER,
+    XFORM_OP_TRANSFORM,
 };
 use crate::value::to_gf_vec3f;
 use curvenet_geom::xform::to_usd_rows;
@@ -51,6 +54,8 @@ pub struct BakeLayer {
     pub meters_per_unit: Option<f64>,
     pub default_prim: Option<String>,
     pub meshes: Vec<BakedPrim>,
+    /// The SkelRoots above the baked prims: retyped `Xform` in the baked layer.
+    pub skel_roots: Vec<SkelRootAbove>,
 }
 
 /// The skinning influences a bake blocks, with their types.
@@ -92,6 +97,11 @@ pub fn write_bake_as(
     let mut layer = LayerFile::create(out);
     layer.edit("cannot build the baked layer", |s| {
         s.header(&header)?;
+        if !matches!(output, BakeOutput::Clip) {
+            for root in &bake.skel_roots {
+                retype_skel_root(s, root)?;
+            }
+        }
         for mesh in meshes {
             s.over(&mesh.path)?;
             match output {
@@ -111,6 +121,21 @@ pub fn write_bake_as(
         Ok(())
     })?;
     layer.save()
+}
+
+/// Makes a SkelRoot an `Xform` in the baked layer, as `UsdSkel.BakeSkinning` does: nothing below
+/// it is skinned again, and bounds are the baked prims' own. A SkelRoot's bound is otherwise
+/// UsdSkel's estimate from the skeleton and the prims it skins, and with their skinning switched
+/// off it shrank to the bones (`UsdGeom.BBoxCache` does not look below a SkelRoot). An authored
+/// `extentsHint` held the unbaked character's bounds: it is blocked, so that a consumer that
+/// reads hints computes the baked bounds instead of culling with stale ones.
+fn retype_skel_root(s: &mut Specs<'_, '_>, root: &SkelRootAbove) -> Result<(), AuthoringError> {
+    s.define(&root.path, tokens::XFORM)?;
+    if root.extents_hint {
+        s.attribute(&root.path, tokens::EXTENTS_HINT, "float3[]")?
+            .block()?;
+    }
+    Ok(())
 }
 
 /// The baked layer's metadata: the source sublayered (except in a clip, which holds only

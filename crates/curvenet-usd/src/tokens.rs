@@ -35,6 +35,8 @@ pub const ADJUST_KNOT: &str = "curvenet:adjust:knot";
 // UsdGeom.
 pub const POINTS: &str = "points";
 pub const EXTENT: &str = "extent";
+/// UsdGeomModelAPI's cached bounds of a model, per purpose.
+pub const EXTENTS_HINT: &str = "extentsHint";
 pub const WIDTHS: &str = "widths";
 pub const NORMALS: &str = "normals";
 pub const PRIMVARS_NORMALS: &str = "primvars:normals";
@@ -111,6 +113,7 @@ pub const MESH: &str = "Mesh";
 pub const SKELETON: &str = "Skeleton";
 pub const SKEL_ANIMATION: &str = "SkelAnimation";
 pub const SKEL_ROOT: &str = "SkelRoot";
+pub const XFORM: &str = "Xform";
 pub const BLEND_SHAPE: &str = "BlendShape";
 pub const GEOM_SUBSET: &str = "GeomSubset";
 

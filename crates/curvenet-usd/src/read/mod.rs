@@ -30,6 +30,7 @@ mod skel_binding;
 mod tests;
 
 pub use raw::RawCurvenet;
+pub use skel_binding::SkelRootAbove;
 
 /// openusd's reasons for refusing a file, minus the Rust type names some of them carry (which
 /// mean nothing to a rigger).

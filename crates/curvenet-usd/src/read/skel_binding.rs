@@ -45,7 +45,42 @@ struct Found {
     value: Value,
 }
 
+/// A SkelRoot above baked prims, which the baked layer retypes (see `bake::write_bake_as`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SkelRootAbove {
+    pub path: String,
+    /// Whether some layer authors its `extentsHint`, which the bake makes stale.
+    pub extents_hint: bool,
+}
+
 impl StageReader {
+    /// The SkelRoots above any of `prims` (every one, nested ones too), in path order.
+    pub fn skel_roots_above<'a>(
+        &self,
+        prims: impl IntoIterator<Item = &'a str>,
+    ) -> Vec<SkelRootAbove> {
+        let mut roots = std::collections::BTreeSet::new();
+        for path in prims {
+            let mut at = path;
+            while let Some(i) = at.rfind('/').filter(|&i| i > 0) {
+                at = &at[..i];
+                if self
+                    .prim(at)
+                    .is_ok_and(|p| self.type_name(&p) == tokens::SKEL_ROOT)
+                {
+                    roots.insert(at.to_string());
+                }
+            }
+        }
+        roots
+            .into_iter()
+            .map(|path| SkelRootAbove {
+                extents_hint: self.is_authored(&path, tokens::EXTENTS_HINT),
+                path,
+            })
+            .collect()
+    }
+
     /// Where `prim` stands for UsdSkel's traversal of the SkelRoots.
     pub(super) fn skel_scope(&self, prim: &usd::Prim) -> Scope {
         let mut chain = Vec::new();
