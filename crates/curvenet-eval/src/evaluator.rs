@@ -317,7 +317,7 @@ impl Evaluator {
             );
             apply_adjustment(net, &mut deformed, *knot, rotation, local);
         }
-        if let Some(i) = deformed.iter().position(|p| !p.is_finite()) {
+        if let Some(i) = first_non_finite(&deformed) {
             return Err(UsdError::prim(
                 self.reader.file(),
                 &path,
@@ -479,7 +479,7 @@ impl Evaluator {
             }
             normals = Some(n);
         }
-        if let Some(i) = points.iter().position(|p| !p.is_finite()) {
+        if let Some(i) = first_non_finite(&points) {
             return Err(UsdError::prim(
                 self.reader.file(),
                 &path,
@@ -489,6 +489,26 @@ impl Evaluator {
         }
         Ok((points, normals))
     }
+}
+
+/// The index of the first point with a NaN or infinite coordinate. It runs on every deformed point
+/// of every frame, so each chunk is first tested without branches (an exponent of all ones marks
+/// NaN and infinity), which vectorises; a scalar `position` with `is_finite` cost a fifth of
+/// skinning 50k points. (Testing the chunks on rayon's threads was slower still: they had gone
+/// to sleep after the skinning.)
+fn first_non_finite(points: &[Vec3]) -> Option<usize> {
+    const EXPONENT: u32 = 0x7f80_0000;
+    const CHUNK: usize = 256;
+    let bad = |v: f32| (v.to_bits() & EXPONENT == EXPONENT) as u32;
+    points
+        .chunks(CHUNK)
+        .enumerate()
+        .find(|(_, c)| {
+            c.iter()
+                .fold(0, |acc, p| acc | bad(p.x) | bad(p.y) | bad(p.z))
+                != 0
+        })
+        .and_then(|(k, c)| Some(k * CHUNK + c.iter().position(|p| !p.is_finite())?))
 }
 
 /// The frames to bake when none are given: the stage's authored range, else the span of the
@@ -578,4 +598,25 @@ fn bind_deformers(
         }));
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::first_non_finite;
+    use glam::Vec3;
+
+    #[test]
+    fn the_first_non_finite_point_is_found_in_any_chunk() {
+        let mut points = vec![Vec3::splat(f32::MAX); 10_000];
+        assert_eq!(first_non_finite(&points), None);
+        for (i, bad) in [
+            (9999, f32::NAN),
+            (4097, f32::INFINITY),
+            (0, f32::NEG_INFINITY),
+        ] {
+            points[i].y = bad;
+            assert_eq!(first_non_finite(&points), Some(i));
+        }
+        assert_eq!(first_non_finite(&[]), None);
+    }
 }
