@@ -376,3 +376,37 @@ def test_key_an_adjustment_in_animator_mode_undo_redo_and_save(page, arm):
     shot(page, "profile-frames")
     page.uncheck("#show-frames")
     page.wait_for_function("curvenetTest.frameLines() === 0")
+
+
+def test_the_draw_tool_shows_each_knots_merge_radius_and_a_click_inside_it_merges(page, arm):
+    net = "/Arm/ElbowNet"
+    page.check("input[name=tool][value=draw]")
+    count = len(page.evaluate(f"curvenetTest.knots('{net}')"))
+    page.wait_for_function(f"curvenetTest.mergeSpheres().length === {count}")
+    spheres = page.evaluate("curvenetTest.mergeSpheres()")
+    assert all(s["radius"] > 0 for s in spheres), spheres
+    shot(page, "merge-radii")
+    # A chain from just inside one knot's sphere, along the arm, to a free spot: the knot is
+    # reused, so the curvenet gains one knot, not two.
+    k = spheres[0]
+    x, y, z = k["world"]
+    click_world(page, (x + 0.6 * k["radius"], y, z))
+    click_world(page, (0.3, 0.0, -0.25))
+    page.wait_for_function(f"curvenetTest.state().curvenets.find(n => n.path === '{net}').knots === {count + 1}")
+    # After the edit the spheres are asked for again and cover the new knot too.
+    page.wait_for_function(f"curvenetTest.mergeSpheres().length === {count + 1}")
+
+
+def test_create_takes_the_mesh_basis_deformer_and_rest_pose_from_the_panel(page, arm):
+    page.fill("#new-path", "/Arm/NewNet")
+    page.select_option("#new-basis", "catmullRom")
+    page.select_option("#new-deformer", "wire")
+    page.select_option("#new-rest-pose", "projection")
+    page.click("#create")
+    page.wait_for_function("curvenetTest.state().curvenets.some(n => n.path === '/Arm/NewNet')")
+    status = page.evaluate("fetch('/api/status', {headers: {'X-Curvenet-Token': "
+                           "document.querySelector('meta[name=curvenet-token]').content}})"
+                           ".then(r => r.json())")
+    assert status["history"][-1] == {"op": "create", "curvenet": "/Arm/NewNet", "mesh": "/Arm/Mesh",
+                                     "basis": "catmullRom", "deformer": "wire",
+                                     "restPose": "projection"}, status["history"]

@@ -535,3 +535,43 @@ def test_the_baked_skel_root_is_an_xform_bounded_by_the_baked_prims_as_usdskel_b
         size = want.GetSize().GetLength()
         assert (got.GetMin() - want.GetMin()).GetLength() <= 1e-5 * size, (t, got, want)
         assert (got.GetMax() - want.GetMax()).GetLength() <= 1e-5 * size, (t, got, want)
+
+
+def test_blend_shapes_on_curves_points_and_animated_points_match_usdskels_bake(tmp_path):
+    """UsdSkel applies blend shapes to every point-based prim, before skinning and on the points
+    of the time when they are animated. BakeSkinning is the oracle (SkinningQuery only skins)."""
+    path = _with_other_prims(tmp_path)
+    stage = Usd.Stage.Open(str(path))
+    anim = UsdSkel.Animation(stage.GetPrimAtPath("/World/Char/Anim"))
+    anim.CreateBlendShapesAttr(["lift", "flare"])
+    for t, w in ((0, [0.0, 0.0]), (10, [1.0, 0.3]), (20, [0.4, 1.5])):
+        anim.CreateBlendShapeWeightsAttr().Set(Vt.FloatArray(w), t)
+    prims = ["/World/Char/Geo/Hair", "/World/Char/Geo/Dust", "/World/Char/Geo/Breathing"]
+    for p in prims:
+        n = len(UsdGeom.PointBased(stage.GetPrimAtPath(p)).GetPointsAttr().Get(0))
+        lift = UsdSkel.BlendShape.Define(stage, f"{p}/lift")
+        lift.CreateOffsetsAttr([Gf.Vec3f(0, 0.05 * (i % 3), 0) for i in range(n)])
+        flare = UsdSkel.BlendShape.Define(stage, f"{p}/flare")  # sparse
+        flare.CreatePointIndicesAttr([0, n // 2, n - 1])
+        flare.CreateOffsetsAttr([Gf.Vec3f(0.1, 0, 0), Gf.Vec3f(0, 0, 0.2), Gf.Vec3f(-0.1, 0.1, 0)])
+        binding = UsdSkel.BindingAPI(stage.GetPrimAtPath(p))
+        binding.CreateBlendShapesAttr(["lift", "flare"])
+        binding.CreateBlendShapeTargetsRel().SetTargets([lift.GetPath(), flare.GetPath()])
+    stage.GetRootLayer().Save()
+    run("bake", path, "-o", tmp_path / "out.usdc")
+    ours = open_fresh(tmp_path / "out.usdc")
+    pixar = Usd.Stage.Open(str(path))
+    pixar.SetEditTarget(pixar.GetSessionLayer())
+    assert UsdSkel.BakeSkinning(pixar.Traverse())
+    unshaped = Usd.Stage.Open(str(path))
+    moved = 0.0
+    for p in prims:
+        for t in range(21):
+            want, got = world_points(pixar, p, t), world_points(ours, p, t)
+            err = max((Gf.Vec3d(g) - Gf.Vec3d(w)).GetLength() for g, w in zip(got, want)) / diagonal(want)
+            assert err <= 1e-5, (p, t, err)
+            skinned = usdskel_points(unshaped, p, t)  # skinning without the shapes
+            to_world = UsdGeom.Xformable(unshaped.GetPrimAtPath(p)).ComputeLocalToWorldTransform(t)
+            moved = max(moved, max((Gf.Vec3d(g) - to_world.Transform(s)).GetLength()
+                                   for g, s in zip(got, skinned)))
+    assert moved > 0.05, "the shapes moved the points beyond skinning alone"

@@ -16,6 +16,28 @@ struct Anchor {
 }
 
 impl BoundCurvenet {
+    /// Each knot with the distance within which a drawn end merges into it under `options`:
+    /// the handle radius at the knot's closest surface point (an end measures it where it lands,
+    /// which near the knot is the same), or 0 when `options` do not merge. What an editor draws
+    /// around the knots a stroke can start from or end on.
+    pub fn merge_radii(
+        &self,
+        surface: &Surface,
+        options: &Options,
+    ) -> Result<Vec<(u32, f32)>, AuthorError> {
+        self.knots()
+            .into_iter()
+            .map(|k| {
+                let at = surface.closest(self.curvenet.points[k as usize])?;
+                let r = match options.merge {
+                    true => options.sizing.radius(surface, &at),
+                    false => 0.0,
+                };
+                Ok((k, r))
+            })
+            .collect()
+    }
+
     /// Draws one spline per stroke `(from, to)`, in order; returns the new splines' indices.
     ///
     /// Each end is snapped to its closest surface point (an error if that is farther than

@@ -197,6 +197,19 @@ impl Editor {
         Ok(scene)
     }
 
+    /// Per knot of `curvenet`, the distance within which a drawn end merges into it
+    /// (`Session::merge_radii`): `{"knots": [k, ...], "radii": [r, ...]}`, radii in the
+    /// curvenet's local space (its scene entry's `xform` takes them to world space).
+    pub fn merge_radii(&mut self, curvenet: &str) -> Result<Value, ApiError> {
+        // A curvenet the session cannot load is the request's fault, as a refused op is.
+        let radii = self
+            .session
+            .merge_radii(curvenet)
+            .map_err(|e| ApiError::new(422, e))?;
+        let (knots, radii): (Vec<u32>, Vec<f32>) = radii.into_iter().unzip();
+        Ok(json!({ "knots": knots, "radii": radii }))
+    }
+
     /// The profile deformer's frames of `curvenet` at `time` ([`View::profile_frames`]).
     pub fn profile_frames(&mut self, curvenet: &str, time: f64) -> Result<Value, ApiError> {
         if !time.is_finite() {

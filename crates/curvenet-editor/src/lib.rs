@@ -12,6 +12,7 @@
 //! | `GET /api/scene` | meshes (topology, rest points; left out with `?meshes=0`), curvenets (with this session's edits; `error`: the bind error blaming one), skeletons, frame range |
 //! | `GET /api/frame?t=T` | points evaluated at `T` on the pending state (nothing saved), binary (layout in [`view`]), cached until the next edit; `&pose=skinning`: skinning alone, before the curvenets |
 //! | `GET /api/profile-frames?t=T&curvenet=P` | the profile deformer's per-side frames at the samples of curvenet `P` at `T`, world space (404: it has no bound profile deformer) |
+//! | `GET /api/merge-radii?curvenet=P` | `{knots, radii}`: per knot of `P`, the distance (in `P`'s local space) within which a drawn end reuses it, as `draw` decides |
 //! | `POST /api/op` | one operation ([`ops::Op`]), as the CLI verb of the same name; 422 with its one-line message when refused; the deformers then re-bind (a bind error is in the answer's `status`, and the edit stays). `adjust-drag` (the animator's gizmo: a world-space drag at a time) is converted into the `adjust` it keys, in the knot's frame on the pending state, and recorded as that |
 //! | `POST /api/undo`, `POST /api/redo` | step through the history; undo returns to the byte-identical layer text |
 //! | `GET /api/diff` | the pending edit as `curvenet diff` changes, and the layer's text diff |

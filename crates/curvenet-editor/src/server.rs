@@ -306,6 +306,10 @@ impl Server {
                     )),
                 }
             }
+            (Method::Get, "/api/merge-radii") => match query(url, "curvenet") {
+                Some(net) => ok(ed.merge_radii(&percent_decoded(net))?),
+                None => Err(ApiError::new(400, "merge-radii needs ?curvenet=PATH")),
+            },
             (Method::Get, "/api/layer") => Ok(reply(
                 200,
                 "text/plain; charset=utf-8",

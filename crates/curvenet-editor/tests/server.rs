@@ -936,3 +936,50 @@ fn the_history_outlives_saving_a_new_layer_sublayered_into_the_root() {
     assert_eq!(s.layer(), made);
     assert_eq!(s.get("/api/status").1["dirty"], json!(false));
 }
+
+#[test]
+fn the_merge_radius_shown_is_the_one_drawing_merges_within() {
+    let s = start(arm().join("shot.usda"), None);
+    let (status, merge) = s.get("/api/merge-radii?curvenet=/Arm/ElbowNet");
+    assert_eq!(status, 200, "{merge}");
+    let (_, scene) = s.get("/api/scene?meshes=0");
+    let elbow = net(&scene, "/Arm/ElbowNet");
+    assert_eq!(merge["knots"], elbow["knots"]);
+    let radii: Vec<f32> = serde_json::from_value(merge["radii"].clone()).unwrap();
+    assert!(radii.iter().all(|r| r.is_finite() && *r > 0.0), "{merge}");
+    let identity: Vec<f64> = glam::DMat4::IDENTITY.to_cols_array().to_vec();
+    assert_eq!(
+        serde_json::from_value::<Vec<f64>>(elbow["xform"].clone()).unwrap(),
+        identity
+    );
+    // A stroke from beside the first knot, along the arm (on its surface), to the shoulder.
+    let k = merge["knots"][0].as_u64().unwrap() as usize;
+    let points: Vec<f32> = serde_json::from_value(elbow["points"].clone()).unwrap();
+    let knot = glam::Vec3::from_slice(&points[3 * k..3 * k + 3]);
+    let knots_after = |factor: f32| {
+        let from = knot + glam::Vec3::X * factor * radii[0];
+        let stroke = json!([[from.to_array(), [0.3, 0.0, -0.25]]]);
+        let (status, r) = s.post(
+            "/api/op",
+            &json!({"op": "draw", "curvenet": "/Arm/ElbowNet", "strokes": stroke}),
+        );
+        assert_eq!(status, 200, "{r}");
+        let (_, scene) = s.get("/api/scene?meshes=0");
+        let n = net(&scene, "/Arm/ElbowNet")["knots"]
+            .as_array()
+            .unwrap()
+            .len();
+        assert_eq!(s.post("/api/undo", &json!({})).0, 200);
+        n
+    };
+    let before = elbow["knots"].as_array().unwrap().len();
+    assert_eq!(
+        knots_after(0.7),
+        before + 1,
+        "inside the radius the start merges"
+    );
+    assert_eq!(knots_after(1.4), before + 2, "outside it a knot is made");
+    // Unknown curvenets and a missing argument are refused.
+    assert_eq!(s.get("/api/merge-radii?curvenet=/Arm/Nope").0, 422);
+    assert_eq!(s.get("/api/merge-radii").0, 400);
+}

@@ -25,6 +25,7 @@ export const api = {
   save: () => call('POST', '/api/save'),
   diff: () => call('GET', '/api/diff'),
   check: () => call('GET', '/api/check'),
+  mergeRadii: (net) => call('GET', `/api/merge-radii?curvenet=${encodeURIComponent(net)}`),
   profileFrames: (t, net) => call('GET', `/api/profile-frames?t=${t}&curvenet=${encodeURIComponent(net)}`),
 };
 

@@ -8,6 +8,7 @@ const $ = (id) => document.getElementById(id);
 const view = new Viewport($('viewport'));
 const state = {
   scene: null, status: null, time: 0, shownTime: null, frames: new Map(), skinFrames: new Map(), hidden: new Set(),
+  mergeRadii: new Map(),
   profileFrames: new Map(),
   selected: new Set(), spline: null, drag: null, active: null, drawFrom: null, playing: false, lastError: null, ready: false,
 };
@@ -63,9 +64,23 @@ async function showProfileFrames() {
   view.render();
 }
 
+// The draw tool shows, around each knot of the active curvenet, the distance within which a
+// click merges into that knot (the library's rule, `GET /api/merge-radii`; cached until an edit).
+function mergeRadii() {
+  if (tool() !== 'draw' || !state.active) return null;
+  const got = state.mergeRadii.get(state.active);
+  if (got === undefined) {
+    const net = state.active;
+    state.mergeRadii.set(net, null); // asked for
+    api.mergeRadii(net).then((r) => { state.mergeRadii.set(net, r); redrawNets(); }, (e) => message(e.message));
+  }
+  return got ?? null;
+}
+
 function redrawNets() {
   showProfileFrames();
-  view.setCurvenets(visibleNets(), drawPose() ? null : state.frames.get(state.shownTime), state.selected, state.active);
+  view.setCurvenets(visibleNets(), drawPose() ? null : state.frames.get(state.shownTime), state.selected, state.active,
+    mergeRadii());
   view.render();
   const sel = [...state.selected];
   $('selection').textContent = sel.length ? `selected: ${sel.join(', ')}`
@@ -162,6 +177,7 @@ async function run(promise, after) {
     await loadScene();
     // The server re-bound the deformers on the pending edit: every cached frame is stale.
     state.frames.clear();
+    state.mergeRadii.clear();
     state.skinFrames.clear();
     state.profileFrames.clear();
     await showTime(state.time);
@@ -346,6 +362,7 @@ $('bind').onclick = () => op({ op: 'bind', knots: selectedKnots(), joints: [{ jo
 $('create').onclick = () => {
   const body = { op: 'create', curvenet: $('new-path').value, mesh: $('new-mesh').value, basis: $('new-basis').value };
   if ($('new-deformer').value) body.deformer = $('new-deformer').value;
+  if ($('new-rest-pose').value) body.restPose = $('new-rest-pose').value;
   run(api.op(body), () => { state.active = body.curvenet; loadScene(); });
 };
 $('net').onchange = () => { state.active = $('net').value; state.drawFrom = null; showNetPanels(); redrawNets(); };
@@ -425,6 +442,8 @@ window.curvenetTest = {
   coverage: () => view.coverage(),
   gizmo: () => animator.describe(),
   ghostVisible: (path) => !!view.ghosts.get(path)?.visible,
+  // The merge spheres the draw tool shows: knot and world radius each.
+  mergeSpheres: () => view.mergeSpheres.map((m) => ({ index: m.index, radius: m.radius, world: m.world.toArray() })),
   // Line segments the profile frames overlay draws.
   frameLines: () => view.frames.children.reduce((n, l) => n + l.geometry.attributes.position.count / 2, 0),
 };

@@ -74,6 +74,7 @@ export class Viewport {
     this.frames = new THREE.Group(); // the profile frames overlay
     this.scene.add(this.nets, this.joints, this.frames);
     this.knots = []; // {net, index, world: Vector3}
+    this.mergeSpheres = [];
     this.showHandles = true;
     new ResizeObserver(() => this.resize()).observe(el);
     this.resize();
@@ -138,11 +139,13 @@ export class Viewport {
   }
 
   // Curvenets: posed by the frame when the server evaluated them, else as drawn. `selected` is a
-  // Set of "path#knot".
-  setCurvenets(nets, frame, selected, active) {
+  // Set of "path#knot". `merge` ({knots, radii}, in the active curvenet's local space): a
+  // see-through sphere of each radius around its knot.
+  setCurvenets(nets, frame, selected, active, merge = null) {
     this.frameShown = frame;
     this.nets.clear();
     this.knots = [];
+    this.mergeSpheres = []; // {index, radius (world), world}
     this.splines = []; // {net, index, pts: world samples}
     for (const net of nets) {
       // Edited curvenets are evaluated too: the server previews the pending edit.
@@ -168,6 +171,7 @@ export class Viewport {
         const c = selected.has(`${net.path}#${k}`) ? KNOT_SEL : net.bound[k] ? KNOT_BOUND : KNOT;
         kc.push(c.r, c.g, c.b);
       }
+      if (merge && net.path === active) this.addMergeSpheres(merge, p, xform);
       const g = new THREE.BufferGeometry();
       g.setAttribute('position', new THREE.Float32BufferAttribute(kp, 3));
       g.setAttribute('color', new THREE.Float32BufferAttribute(kc, 3));
@@ -175,6 +179,21 @@ export class Viewport {
       pts.renderOrder = 2;
       this.nets.add(pts);
     }
+  }
+
+  addMergeSpheres(merge, p, xform) {
+    const scale = new THREE.Vector3().setFromMatrixScale(xform);
+    const s = Math.max(scale.x, scale.y, scale.z);
+    const material = new THREE.MeshBasicMaterial({ color: 0x60c0ff, transparent: true, opacity: 0.3, depthWrite: false, depthTest: false });
+    merge.knots.forEach((k, i) => {
+      const radius = merge.radii[i] * s;
+      if (!(radius > 0) || !p[k]) return;
+      const ball = new THREE.Mesh(new THREE.SphereGeometry(radius, 16, 8), material);
+      ball.position.copy(p[k]);
+      ball.renderOrder = 1;
+      this.nets.add(ball);
+      this.mergeSpheres.push({ index: k, radius, world: p[k] });
+    });
   }
 
   // The profile deformer's frames (`/api/profile-frames` answers): per segment, each side's

@@ -1,7 +1,7 @@
 use crate::deformers::Bound;
 use crate::pose::{apply_adjustment, knot_rotation, SkelPose};
 use crate::EvalError;
-use curvenet_model::{AnimMap, DeformerMethod, Scene, SkelBinding, WeightMap};
+use curvenet_model::{AnimMap, DeformerMethod, Scene, SkelBinding};
 use curvenet_usd::{tokens, StageReader, UsdError};
 use glam::{DMat4, Vec3};
 use std::path::Path;
@@ -59,7 +59,9 @@ pub struct Evaluator {
     scene: Scene,
     anims: Vec<Option<(String, AnimMap)>>,
     /// Per mesh, the animation driving its blend shapes ([`skinning::blend_drivers`]).
-    blend_drivers: Vec<Option<(String, WeightMap)>>,
+    blend_drivers: Vec<skinning::BlendDriver>,
+    /// Per point-based prim, the same.
+    point_blend_drivers: Vec<skinning::BlendDriver>,
     /// Per mesh with face-varying normals, the binding they are skinned with.
     normal_bindings: Vec<Option<SkelBinding>>,
     /// Per curvenet, its bound deformer.
@@ -132,7 +134,14 @@ impl Evaluator {
             })
             .collect();
         Ok(Evaluator {
-            blend_drivers: skinning::blend_drivers(&scene),
+            blend_drivers: skinning::blend_drivers(
+                &scene,
+                scene.meshes.iter().map(|m| m.blend_shapes.as_ref()),
+            ),
+            point_blend_drivers: skinning::blend_drivers(
+                &scene,
+                scene.point_based.iter().map(|p| p.blend_shapes.as_ref()),
+            ),
             normal_bindings: skinning::normal_bindings(&scene),
             reader,
             scene,
@@ -266,7 +275,10 @@ impl Evaluator {
     ) -> (Vec<Vec3>, DMat4) {
         // Skinned points live in skeleton space; USD stores them in the prim's own space.
         let post = prim_to_world.inverse() * pose.to_world;
-        (skinning::skin_points(rest, binding, pose, &post), post)
+        (
+            skinning::skin(rest, binding, pose, &post, skinning::POINTS),
+            post,
+        )
     }
 
     fn pose_curvenet(
@@ -427,8 +439,8 @@ impl Evaluator {
             (Some(b), Some(pose)) => {
                 let (points, post) = Self::skin(rest, b, pose, &to_world);
                 let normal_binding = self.normal_bindings[m].as_ref().unwrap_or(b);
-                let normals =
-                    rest_normals.map(|n| skinning::skin_normals(n, normal_binding, pose, &post));
+                let normals = rest_normals
+                    .map(|n| skinning::skin(n, normal_binding, pose, &post, skinning::NORMALS));
                 (points, normals)
             }
             _ => (rest.clone(), rest_normals.filter(|_| has_shapes).cloned()),

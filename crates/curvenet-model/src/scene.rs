@@ -212,6 +212,8 @@ pub struct PointBasedPrim {
     pub points: Vec<Vec3>,
     /// `points` has time samples: UsdSkel skins the points at each time.
     pub points_animated: bool,
+    /// The blend shapes UsdSkel applies to the rest points before skinning, as on a mesh.
+    pub blend_shapes: Option<BlendShapes>,
     pub binding: SkelBinding,
 }
 

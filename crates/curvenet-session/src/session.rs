@@ -291,6 +291,20 @@ impl Session {
         self.load_from_stage(curvenet)
     }
 
+    /// [`BoundCurvenet::merge_radii`] of `curvenet` as this session has it, with the options the
+    /// CLI's `draw` uses; radii in the curvenet prim's local space.
+    pub fn merge_radii(&mut self, curvenet: &str) -> Result<Vec<(u32, f32)>, EditError> {
+        let (loaded, was_edited) = self.take_edited(curvenet)?;
+        let radii = loaded
+            .net
+            .merge_radii(&loaded.surface, &curvenet_author::Options::default())
+            .map_err(|e| loaded.author_error(self.stage_path(), e));
+        if was_edited {
+            self.put_back(loaded);
+        }
+        radii
+    }
+
     /// The curvenets stored in this session, by path, as stored.
     pub fn edited(&self) -> &BTreeMap<String, Loaded> {
         &self.edited

@@ -76,12 +76,17 @@ impl Evaluator {
         let to_world = self.reader.local_to_world(&path, time)?;
         let skeleton = self.scene.point_based[i].binding.skeleton;
         self.skeleton_pose(poses, skeleton, time)?;
-        let rest = match self.scene.point_based[i].points_animated {
+        let animated = match self.scene.point_based[i].points_animated {
             true => Some(self.reader.points_at(&path, time)?),
             false => None,
         };
+        // Blend shapes act on the rest shape, before skinning, as on a mesh.
+        let shaped = self.blend_shaped_points(i, time, animated.as_deref())?;
         let prim = &self.scene.point_based[i];
-        let rest = rest.as_deref().unwrap_or(&prim.points);
+        let rest = shaped
+            .as_deref()
+            .or(animated.as_deref())
+            .unwrap_or(&prim.points);
         let pose = poses[skeleton]
             .as_ref()
             .ok_or_else(|| UsdError::prim(self.reader.file(), &path, "no skeleton pose"))?;

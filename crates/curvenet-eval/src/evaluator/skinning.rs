@@ -3,19 +3,23 @@
 
 use super::Evaluator;
 use crate::pose::SkelPose;
-use curvenet_model::{Influences, Scene, SkelBinding, SkinningMethod, WeightMap};
+use curvenet_model::{BlendShapes, Influences, Scene, SkelBinding, SkinningMethod, WeightMap};
 use curvenet_skin::{blend_shapes, dqs, lbs};
-use curvenet_usd::UsdError;
+use curvenet_usd::{StageReader, UsdError};
 use glam::{DMat4, Vec3};
 
-/// Per mesh, the animation whose weights drive its blend shapes and how they map onto the mesh's
-/// shapes; `None` for a mesh without blend shapes or whose skeleton has no animation.
-pub(super) fn blend_drivers(scene: &Scene) -> Vec<Option<(String, WeightMap)>> {
-    scene
-        .meshes
-        .iter()
-        .map(|m| {
-            let shapes = m.blend_shapes.as_ref()?;
+/// The animation whose weights drive a prim's blend shapes and how they map onto its shapes.
+pub(super) type BlendDriver = Option<(String, WeightMap)>;
+
+/// Per prim of `shapes` (each prim's blend shapes, if it has any), its [`BlendDriver`]: `None`
+/// for a prim without blend shapes or whose skeleton has no animation.
+pub(super) fn blend_drivers<'a>(
+    scene: &Scene,
+    shapes: impl Iterator<Item = Option<&'a BlendShapes>>,
+) -> Vec<BlendDriver> {
+    shapes
+        .map(|shapes| {
+            let shapes = shapes?;
             let anim = &scene.animations[scene.skeletons[shapes.skeleton].animation?];
             Some((
                 anim.path.clone(),
@@ -28,7 +32,42 @@ pub(super) fn blend_drivers(scene: &Scene) -> Vec<Option<(String, WeightMap)>> {
 /// The rest points and normals (those the mesh has) with the mesh's blend shapes applied.
 pub(super) type Shaped = (Vec<Vec3>, Option<Vec<Vec3>>);
 
+/// The weights `driver` gives its prim's shapes at `time`, or `None` when none applies (no
+/// animation drives them, or it authors no weights).
+fn shape_weights(
+    reader: &mut StageReader,
+    driver: &BlendDriver,
+    time: f64,
+) -> Result<Option<Vec<f32>>, UsdError> {
+    let Some((anim, map)) = driver else {
+        return Ok(None);
+    };
+    let weights = reader.blend_shape_weights(anim, time, map.anim_len())?;
+    Ok(weights.map(|w| map.prim_weights(&w)))
+}
+
 impl Evaluator {
+    /// Point-based prim `i`'s rest points with its blend shapes at `time` (`rest` replaces
+    /// its rest points when they are animated), or `None` when none applies.
+    pub(super) fn blend_shaped_points(
+        &mut self,
+        i: usize,
+        time: f64,
+        rest: Option<&[Vec3]>,
+    ) -> Result<Option<Vec<Vec3>>, UsdError> {
+        let Some(weights) = shape_weights(&mut self.reader, &self.point_blend_drivers[i], time)?
+        else {
+            return Ok(None);
+        };
+        let prim = &self.scene.point_based[i];
+        let Some(shapes) = &prim.blend_shapes else {
+            return Ok(None);
+        };
+        let mut points = rest.unwrap_or(&prim.points).to_vec();
+        blend_shapes::apply(shapes, &weights, &mut points, None);
+        Ok(Some(points))
+    }
+
     /// Mesh `m`'s rest shape with its blend shapes at `time`, or `None` when none applies (no
     /// animation drives them, or it authors no weights).
     /// `rest` replaces the mesh's rest points when they are animated.
@@ -38,16 +77,9 @@ impl Evaluator {
         time: f64,
         rest: Option<&[Vec3]>,
     ) -> Result<Option<Shaped>, UsdError> {
-        let Some((anim, map)) = &self.blend_drivers[m] else {
+        let Some(weights) = shape_weights(&mut self.reader, &self.blend_drivers[m], time)? else {
             return Ok(None);
         };
-        let Some(weights) = self
-            .reader
-            .blend_shape_weights(anim, time, map.anim_len())?
-        else {
-            return Ok(None);
-        };
-        let weights = map.prim_weights(&weights);
         let mesh = &self.scene.meshes[m];
         let Some(shapes) = &mesh.blend_shapes else {
             return Ok(None);
@@ -63,45 +95,19 @@ impl Evaluator {
 }
 
 /// A linear kernel (`lbs::skin_points` or `lbs::skin_normals`).
-type Linear = fn(&[Vec3], &DMat4, &[DMat4], &DMat4, &Influences, &mut [Vec3]);
+pub(super) type Linear = fn(&[Vec3], &DMat4, &[DMat4], &DMat4, &Influences, &mut [Vec3]);
 /// A dual-quaternion kernel (`dqs::skin_points` or `dqs::skin_normals`).
-type DualQuaternion =
+pub(super) type DualQuaternion =
     fn(&[Vec3], &DMat4, &[DMat4], Option<&[usize]>, &DMat4, &Influences, &mut [Vec3]);
 
-/// `rest` skinned by `binding`'s method into skeleton space, then taken by `post` into the
-/// prim's space.
-pub(super) fn skin_points(
-    rest: &[Vec3],
-    binding: &SkelBinding,
-    pose: &SkelPose,
-    post: &DMat4,
-) -> Vec<Vec3> {
-    skin(
-        rest,
-        binding,
-        pose,
-        post,
-        (lbs::skin_points, dqs::skin_points),
-    )
-}
+/// The point kernels of both methods.
+pub(super) const POINTS: (Linear, DualQuaternion) = (lbs::skin_points, dqs::skin_points);
+/// The normal kernels of both methods.
+pub(super) const NORMALS: (Linear, DualQuaternion) = (lbs::skin_normals, dqs::skin_normals);
 
-/// Normals skinned like [`skin_points`].
-pub(super) fn skin_normals(
-    rest: &[Vec3],
-    binding: &SkelBinding,
-    pose: &SkelPose,
-    post: &DMat4,
-) -> Vec<Vec3> {
-    skin(
-        rest,
-        binding,
-        pose,
-        post,
-        (lbs::skin_normals, dqs::skin_normals),
-    )
-}
-
-fn skin(
+/// `rest` (points or normals, as `kernels` are [`POINTS`] or [`NORMALS`]) skinned by `b`'s method
+/// into skeleton space, then taken by `post` into the prim's space.
+pub(super) fn skin(
     rest: &[Vec3],
     b: &SkelBinding,
     pose: &SkelPose,

@@ -26,6 +26,7 @@ impl StageReader {
         };
         Ok(Some(PointBasedPrim {
             path: path.to_string(),
+            blend_shapes: self.read_blend_shapes(&prim, points.len(), skeletons)?,
             points,
             points_animated: self.points_animated(path)?,
             binding,
