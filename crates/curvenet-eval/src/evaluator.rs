@@ -322,9 +322,8 @@ impl Evaluator {
         for (knot, local) in &locals {
             let rotation = knot_rotation(
                 binding
-                    .as_ref()
                     .zip(skinning.as_ref())
-                    .map(|(b, (k, post))| (&b.influences, k.as_slice(), &b.geom_bind, post)),
+                    .map(|(b, (k, post))| (b, k.as_slice(), post)),
                 *knot as usize,
             );
             apply_adjustment(net, &mut deformed, *knot, rotation, local);

@@ -1,6 +1,7 @@
 //! Posing skeletons and curvenets at one time code.
 
-use curvenet_model::{Curvenet, Influences};
+use curvenet_model::{Curvenet, SkelBinding, SkinningMethod};
+use curvenet_skin::{dqs, lbs};
 use glam::{DMat3, DMat4, DQuat, DVec3, Vec3};
 
 /// A skeleton at one time code: skinning transforms (bind → posed, skeleton space) and where the
@@ -10,24 +11,23 @@ pub(crate) struct SkelPose {
     pub to_world: DMat4,
 }
 
-/// The rotation part of knot `k`'s blended skinning transform, orthonormalised, in the curvenet's
-/// space: the frame an adjustment's rotate and translate are expressed in, so that an animator's
-/// "up" turns with the joint that carries the knot.
-pub(crate) fn knot_rotation(
-    influences: Option<(&Influences, &[DMat4], &DMat4, &DMat4)>,
-    k: usize,
-) -> DQuat {
-    let Some((infl, skinning, geom_bind, post)) = influences else {
+/// The rotation part of knot `k`'s skinning transform, orthonormalised, in the curvenet's space:
+/// the frame an adjustment's rotate and translate are expressed in, so that an animator's "up"
+/// turns with the joint that carries the knot. The transform is blended by the binding's own
+/// method (`bound`: the binding, the skinning transforms, skeleton to curvenet space), so a
+/// dual-quaternion knot turns as its dual-quaternion-skinned neighbourhood does.
+pub(crate) fn knot_rotation(bound: Option<(&SkelBinding, &[DMat4], &DMat4)>, k: usize) -> DQuat {
+    let Some((b, skinning, post)) = bound else {
         return DQuat::IDENTITY;
     };
-    let (idx, w) = infl.of_point(k);
-    let mut blended = DMat3::ZERO;
-    for (&j, &w) in idx.iter().zip(w) {
-        if let Some(m) = skinning.get(j as usize) {
-            blended += DMat3::from_mat4(*post * *m * *geom_bind) * f64::from(w);
+    let (idx, w) = b.influences.of_point(k);
+    let skinned = match b.method {
+        SkinningMethod::ClassicLinear => lbs::skin_transform(&b.geom_bind, skinning, idx, w),
+        SkinningMethod::DualQuaternion => {
+            dqs::skin_transform(&b.geom_bind, skinning, b.joints.as_deref(), idx, w)
         }
-    }
-    orthonormal(blended)
+    };
+    orthonormal(DMat3::from_mat4(*post * skinned))
 }
 
 /// The nearest rotation to `m` by Gram–Schmidt on its columns (identity when degenerate).
@@ -133,6 +133,38 @@ mod tests {
             "{:?}",
             p[4]
         );
+    }
+
+    #[test]
+    fn a_knot_turns_by_its_bindings_method() {
+        // Half on a joint turned 90° about x, half on one turned 90° about y.
+        let (rx, ry) = (
+            DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2),
+            DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2),
+        );
+        let skinning = [DMat4::from_quat(rx), DMat4::from_quat(ry)];
+        let influences =
+            curvenet_model::Influences::new(&[0, 1], &[0.5, 0.5], 2, true, 1, None, 2).unwrap();
+        let binding = |method| SkelBinding {
+            skeleton: 0,
+            influences: influences.clone(),
+            geom_bind: DMat4::IDENTITY,
+            joints: None,
+            method,
+        };
+        let turned = |method| {
+            let b = binding(method);
+            knot_rotation(Some((&b, &skinning, &DMat4::IDENTITY)), 0)
+        };
+        // Dual quaternions blend rotations as normalised quaternions.
+        let dq = turned(SkinningMethod::DualQuaternion);
+        let nlerp = (rx + ry).normalize();
+        assert!(dq.angle_between(nlerp) < 1e-6, "{dq} vs {nlerp}");
+        // Linear blending averages the matrices, whose nearest rotation is another one.
+        let lbs = turned(SkinningMethod::ClassicLinear);
+        assert!(lbs.angle_between(nlerp) > 0.05, "{lbs}");
+        let averaged = (DMat3::from_quat(rx) + DMat3::from_quat(ry)) * 0.5;
+        assert!(lbs.angle_between(orthonormal(averaged)) < 1e-6);
     }
 
     #[test]

@@ -48,8 +48,7 @@ impl Evaluator {
                 let pose = self.pose(s, time)?;
                 let post = to_world.inverse() * pose.to_world;
                 let b = self.scene.curvenets[c].binding.as_ref();
-                let parts =
-                    b.map(|b| (&b.influences, pose.skinning.as_slice(), &b.geom_bind, &post));
+                let parts = b.map(|b| (b, pose.skinning.as_slice(), &post));
                 knot_rotation(parts, knot as usize)
             }
             None => DQuat::IDENTITY,
