@@ -324,7 +324,9 @@ def test_a_curvenet_outside_the_skel_root_is_refused_with_the_place_to_put_it(tm
     assert not rig.exists()
 
 
-def test_a_curvenet_bound_by_the_cli_skins_as_drawn_under_a_rotated_skeleton(tmp_path):
+def _knee_net_bound_by_the_cli(tmp_path):
+    """The rotated character with a wire curvenet across the knee, created, drawn and bound to
+    the knee by the CLI; returns the stage, the rig layer and the curvenet's path."""
     path = _rotated_character(tmp_path)
     rig = tmp_path / "rig.usda"
     net = "/World/Char/Curves/KneeNet"
@@ -332,6 +334,11 @@ def test_a_curvenet_bound_by_the_cli_skins_as_drawn_under_a_rotated_skeleton(tmp
     a, b = _knee_stroke()
     run("draw", path, net, "--from", a, "--to", b, "--layer", rig)
     run("bind", path, net, "--knots", "0,1", "--joint", "hip/knee", "--layer", rig)
+    return path, rig, net
+
+
+def test_a_curvenet_bound_by_the_cli_skins_as_drawn_under_a_rotated_skeleton(tmp_path):
+    path, rig, net = _knee_net_bound_by_the_cli(tmp_path)
     stage = open_fresh(path)
     prim = stage.GetPrimAtPath(net)
     gbt = prim.GetAttribute("primvars:skel:geomBindTransform").Get()
@@ -358,13 +365,7 @@ def test_a_curvenet_bound_by_the_cli_skins_as_drawn_under_a_rotated_skeleton(tmp
 
 
 def test_check_reports_a_curvenet_whose_bind_pose_leaves_the_surface(tmp_path):
-    path = _rotated_character(tmp_path)
-    rig = tmp_path / "rig.usda"
-    net = "/World/Char/Curves/KneeNet"
-    run("create", path, net, "--mesh", "/World/Char/Geo/Leg", "--deformer", "wire", "--layer", rig)
-    a, b = _knee_stroke()
-    run("draw", path, net, "--from", a, "--to", b, "--layer", rig)
-    run("bind", path, net, "--knots", "0,1", "--joint", "hip/knee", "--layer", rig)
+    path, rig, net = _knee_net_bound_by_the_cli(tmp_path)
     # What binding wrote before: an identity geomBindTransform, as if the curvenet sat in the
     # skeleton's space.
     layer = Sdf.Layer.FindOrOpen(str(rig))

@@ -250,6 +250,26 @@ fn blend(
     (sum.normalized(), stretch.then_some(stretched))
 }
 
+/// Point `i`'s blend of `motions` by `influences` ([`blend`]; see [`any_stretch`] for `joints`).
+/// Every point of a rigidly bound prim shares one blend, made once.
+fn point_blends<'a>(
+    motions: &'a [JointMotion],
+    joints: Option<&[usize]>,
+    influences: &'a Influences,
+) -> impl Fn(usize) -> (DualQuat, Option<DMat3>) + Sync + 'a {
+    let stretch = any_stretch(motions, joints);
+    let shared = influences.is_rigid().then(|| {
+        let (idx, w) = influences.of_point(0);
+        blend(motions, stretch, idx, w)
+    });
+    move |i| {
+        shared.unwrap_or_else(|| {
+            let (idx, w) = influences.of_point(i);
+            blend(motions, stretch, idx, w)
+        })
+    }
+}
+
 /// Skins `rest` (in the prim's space) into skeleton space by dual quaternions, then applies
 /// `post` (e.g. skeleton space to the prim's space). `geom_bind` takes the points to the bind
 /// pose first. See [`any_stretch`] for `joints`.
@@ -263,17 +283,9 @@ pub fn skin_points(
     out: &mut [Vec3],
 ) {
     let motions: Vec<JointMotion> = skinning.iter().map(split_point_transform).collect();
-    let stretch = any_stretch(&motions, joints);
-    // Every point of a rigidly bound prim shares one blend.
-    let shared = influences.is_rigid().then(|| {
-        let (idx, w) = influences.of_point(0);
-        blend(&motions, stretch, idx, w)
-    });
+    let blend_at = point_blends(&motions, joints, influences);
     par_points(out, |i| {
-        let (rigid, stretched) = shared.unwrap_or_else(|| {
-            let (idx, w) = influences.of_point(i);
-            blend(&motions, stretch, idx, w)
-        });
+        let (rigid, stretched) = blend_at(i);
         let p = geom_bind.transform_point3(rest[i].as_dvec3());
         let p = stretched.map_or(p, |s| s * p);
         post.transform_point3(rigid.transform_point(p)).as_vec3()
@@ -297,11 +309,10 @@ pub fn skin_normals(
         .iter()
         .map(|k| split_normal_transform(normal_matrix(k)))
         .collect();
-    let stretch = any_stretch(&motions, joints);
+    let blend_at = point_blends(&motions, joints, influences);
     let post = normal_matrix(post);
     par_points(out, |i| {
-        let (idx, w) = influences.of_point(i);
-        let (rigid, stretched) = blend(&motions, stretch, idx, w);
+        let (rigid, stretched) = blend_at(i);
         let n = bind * rest[i].as_dvec3();
         let n = stretched.map_or(n, |s| s * n);
         let n = (rigid.real * n).normalize_or_zero();
