@@ -576,3 +576,32 @@ def test_blend_shapes_on_curves_points_and_animated_points_match_usdskels_bake(t
             moved = max(moved, max((Gf.Vec3d(g) - to_world.Transform(s)).GetLength()
                                    for g, s in zip(got, skinned)))
     assert moved > 0.05, "the shapes moved the points beyond skinning alone"
+
+
+def test_info_lists_every_prim_usdskel_deforms_and_why_it_skips_one(tmp_path):
+    path = _with_other_prims(tmp_path)
+    stage = Usd.Stage.Open(str(path))
+    dust = UsdSkel.BindingAPI(stage.GetPrimAtPath("/World/Char/Geo/Dust"))
+    dust.CreateSkinningMethodAttr().Set("dualQuaternion")
+    hair = UsdSkel.BindingAPI(stage.GetPrimAtPath("/World/Char/Geo/Hair"))
+    shape = UsdSkel.BlendShape.Define(stage, "/World/Char/Geo/Hair/lift")
+    shape.CreateOffsetsAttr([Gf.Vec3f(0, 0.1, 0)] * 15)
+    hair.CreateBlendShapesAttr(["lift"])
+    hair.CreateBlendShapeTargetsRel().SetTargets([shape.GetPath()])
+    _mesh(stage, "/Stray")  # joint influences, but no SkelRoot above it
+    stage.GetRootLayer().Save()
+    info = run_json("info", path)
+    by_path = {p["path"]: p for p in info["pointBased"]}
+    assert set(by_path) == {"/World/Char/Geo/Hair", "/World/Char/Geo/Dust"}
+    assert by_path["/World/Char/Geo/Dust"]["skinningMethod"] == "dualQuaternion"
+    assert by_path["/World/Char/Geo/Hair"]["blendShapes"] == ["lift"]
+    assert by_path["/World/Char/Geo/Hair"]["skeleton"] == "/World/Char/Skel"
+    assert [r["path"] for r in info["rigid"]] == ["/World/Char/Geo/Knee"]
+    assert info["rigid"][0]["rigid"] is True
+    assert [(u["path"], "not under a SkelRoot" in u["reason"]) for u in info["unskinned"]] == [("/Stray", True)]
+    text = run("info", path).stdout
+    assert "point-based /World/Char/Geo/Hair: 15 points, skinned to /World/Char/Skel" in text
+    assert "(dualQuaternion, 2 influences per point)" in text
+    assert ", 1 blend shape\n" in text
+    assert "rigid /World/Char/Geo/Knee: moved as a whole" in text
+    assert "not skinned /Stray: it is not under a SkelRoot" in text

@@ -1,7 +1,8 @@
 //! `curvenet info`: what a stage holds, in rigging terms.
 
 use anyhow::Result;
-use curvenet_model::Scene;
+use curvenet_model::{BlendShapes, Scene, SkelBinding};
+use curvenet_usd::tokens::UsdToken;
 use curvenet_usd::StageReader;
 use serde_json::json;
 use std::path::Path;
@@ -31,24 +32,35 @@ pub fn run(stage: &Path, as_json: bool) -> Result<ExitCode> {
     );
     for m in &scene.meshes {
         let skin = match &m.binding {
-            Some(b) => format!(
-                "skinned to {} ({} influences per point{})",
-                scene.skeletons[b.skeleton].path,
-                b.influences.per_point(),
-                if b.influences.is_rigid() {
-                    ", rigid"
-                } else {
-                    ""
-                }
-            ),
+            Some(b) => skinned_to(scene, b),
             None => "not skinned".into(),
         };
         println!(
-            "  mesh {}: {} points, {} faces, {skin}",
+            "  mesh {}: {} points, {} faces, {skin}{}",
             m.path,
             m.mesh.points.len(),
-            m.mesh.num_faces()
+            m.mesh.num_faces(),
+            shapes_note(m.blend_shapes.as_ref())
         );
+    }
+    for p in &scene.point_based {
+        println!(
+            "  point-based {}: {} points, {}{}",
+            p.path,
+            p.points.len(),
+            skinned_to(scene, &p.binding),
+            shapes_note(p.blend_shapes.as_ref())
+        );
+    }
+    for r in &scene.rigid {
+        println!(
+            "  rigid {}: moved as a whole, {}",
+            r.path,
+            skinned_to(scene, &r.binding)
+        );
+    }
+    for u in &scene.unskinned {
+        println!("  not skinned {}: {}", u.path, u.reason);
     }
     for s in &scene.skeletons {
         let anim = s.animation.map_or("no animation".to_string(), |a| {
@@ -78,7 +90,55 @@ pub fn run(stage: &Path, as_json: bool) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// What `info --json` prints: the stage's meshes, skeletons, animations, curvenets (every
+/// "skinned to SKELETON (METHOD, N influences per point[, rigid])".
+fn skinned_to(scene: &Scene, b: &SkelBinding) -> String {
+    format!(
+        "skinned to {} ({}, {} influences per point{})",
+        scene.skeletons[b.skeleton].path,
+        b.method.token(),
+        b.influences.per_point(),
+        if b.influences.is_rigid() {
+            ", rigid"
+        } else {
+            ""
+        }
+    )
+}
+
+/// ", N blend shape(s)" when there are any.
+fn shapes_note(shapes: Option<&BlendShapes>) -> String {
+    match shapes.map(|s| s.names.len()) {
+        Some(1) => ", 1 blend shape".to_string(),
+        Some(n) => format!(", {n} blend shapes"),
+        None => String::new(),
+    }
+}
+
+/// A binding as `info --json` reports it.
+fn binding_json(scene: &Scene, b: Option<&SkelBinding>) -> serde_json::Value {
+    json!({
+        "skeleton": b.map(|b| &scene.skeletons[b.skeleton].path),
+        "influencesPerPoint": b.map(|b| b.influences.per_point()),
+        "rigid": b.map(|b| b.influences.is_rigid()),
+        "skinningMethod": b.map(|b| b.method.token()),
+    })
+}
+
+/// The names of a prim's blend shapes, as `info --json` reports them.
+fn shape_names(shapes: Option<&BlendShapes>) -> &[String] {
+    shapes.map_or(&[], |s| s.names.as_slice())
+}
+
+/// Merges `b`'s fields into `a` (both JSON objects).
+fn merged(mut a: serde_json::Value, b: serde_json::Value) -> serde_json::Value {
+    if let (Some(a), serde_json::Value::Object(b)) = (a.as_object_mut(), b) {
+        a.extend(b);
+    }
+    a
+}
+
+/// What `info --json` prints: the stage's meshes, the other prims UsdSkel skins (`pointBased`),
+/// moves as a whole (`rigid`) or skips with a reason (`unskinned`), skeletons, animations, curvenets (every
 /// setting, schema fallbacks included), adjustments and frame range. Also the Python `Stage`'s.
 pub fn report(
     stage: &Path,
@@ -90,17 +150,43 @@ pub fn report(
         .meshes
         .iter()
         .map(|m| {
-            json!({
+            let own = json!({
                 "path": m.path,
                 "points": m.mesh.points.len(),
                 "faces": m.mesh.num_faces(),
-                "subdivisionScheme": curvenet_usd::tokens::UsdToken::token(m.subdivision),
-                "skeleton": m.binding.as_ref().map(|b| &scene.skeletons[b.skeleton].path),
-                "influencesPerPoint": m.binding.as_ref().map(|b| b.influences.per_point()),
-                "rigid": m.binding.as_ref().map(|b| b.influences.is_rigid()),
+                "subdivisionScheme": m.subdivision.token(),
+                "blendShapes": shape_names(m.blend_shapes.as_ref()),
                 "curvenets": scene.curvenets_on(&m.path).iter().map(|&c| &scene.curvenets[c].path).collect::<Vec<_>>(),
-            })
+            });
+            merged(own, binding_json(scene, m.binding.as_ref()))
         })
+        .collect();
+    let point_based: Vec<_> = scene
+        .point_based
+        .iter()
+        .map(|p| {
+            let own = json!({
+                "path": p.path,
+                "points": p.points.len(),
+                "blendShapes": shape_names(p.blend_shapes.as_ref()),
+            });
+            merged(own, binding_json(scene, Some(&p.binding)))
+        })
+        .collect();
+    let rigid: Vec<_> = scene
+        .rigid
+        .iter()
+        .map(|r| {
+            merged(
+                json!({"path": r.path}),
+                binding_json(scene, Some(&r.binding)),
+            )
+        })
+        .collect();
+    let unskinned: Vec<_> = scene
+        .unskinned
+        .iter()
+        .map(|u| json!({"path": u.path, "reason": u.reason}))
         .collect();
     let skeletons: Vec<_> = scene
         .skeletons
@@ -142,6 +228,9 @@ pub fn report(
         "framesPerSecond": scene.time.frames_per_second,
         "frameRange": frames.first().map(|f| [*f, *frames.last().unwrap_or(f)]),
         "meshes": meshes,
+        "pointBased": point_based,
+        "rigid": rigid,
+        "unskinned": unskinned,
         "skeletons": skeletons,
         "animations": animations,
         "curvenets": curvenets,
