@@ -15,7 +15,7 @@ import json
 import math
 import os
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Iterable, Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Mapping, Sequence
 
 from . import _native
 
@@ -293,6 +293,13 @@ class EditSession:
             knots=[int(k) for k in knots],
             joints=None if joints is None else list(joints),
         )
+
+    def set(self, curvenet: str, values: Mapping[str, Any]) -> dict[str, Any]:  # noqa: A003 (the CLI verb)
+        """``curvenet set``: author settings by their schema names, e.g.
+        ``{"curvenet:envelope": 0.5, "curvenet:deformer": "wire"}``, each as the schema declares
+        it and checked as a stage's reader checks it (a value it would refuse raises, naming the
+        property, and nothing changes); a later value of one setting wins."""
+        return self._apply("set", curvenet, values=dict(values))
 
     def delete(self, curvenet: str) -> dict[str, Any]:
         """Remove the curvenet's spec from the edit layer."""

@@ -158,6 +158,8 @@ OPS = [
     (["separate", "--knot", "4"], lambda s: s.separate(NET, 4)),
     (["merge", "--knots", "4,10"], lambda s: s.merge(NET, [4, 10])),
     (["mirror", "--normal", "0,1,0", "--point", "0,0,0"], lambda s: s.mirror(NET, normal=(0, 1, 0), point=(0, 0, 0))),
+    (["set", "curvenet:envelope=0.5", "curvenet:deformer=wire"],
+     lambda s: s.set(NET, {"curvenet:envelope": 0.5, "curvenet:deformer": "wire"})),
     (["delete-spline", "--spline", "0"], lambda s: s.delete_spline(NET, [0])),
     (["delete"], lambda s: s.delete(NET)),
 ]
@@ -189,6 +191,21 @@ def test_one_session_chains_edits_as_separate_cli_calls(tmp_path):
     assert "Net2" in session.pending_diff()
     session.save()
     assert (a.parent / "rig_new.usda").read_bytes() == (b.parent / "rig_new.usda").read_bytes()
+
+
+def test_a_refused_setting_raises_the_cli_message_naming_the_property(tmp_path):
+    shot = copy_arm(tmp_path / "arm")
+    # A wire drop-off of 0 is refused once the wire deformer reads it.
+    proc = cli.run("set", shot, "/Arm/ElbowNet", "curvenet:deformer=wire", "curvenet:wire:dropoffDistance=0",
+                   check=False)
+    assert proc.returncode == 1
+    session = curvenet.EditSession(shot)
+    before = session.layer_text()
+    with pytest.raises(curvenet.EditError) as e:
+        session.set("/Arm/ElbowNet", {"curvenet:deformer": "wire", "curvenet:wire:dropoffDistance": 0})
+    assert proc.stderr.strip() == f"curvenet: error: {e.value}"
+    assert "curvenet:wire:dropoffDistance" in str(e.value)
+    assert session.layer_text() == before and session.pending_diff() == ""
 
 
 def test_a_refused_edit_raises_the_cli_message_and_changes_nothing(tmp_path):
