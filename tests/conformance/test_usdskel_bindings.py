@@ -538,44 +538,94 @@ def test_the_baked_skel_root_is_an_xform_bounded_by_the_baked_prims_as_usdskel_b
         assert (got.GetMax() - want.GetMax()).GetLength() <= 1e-5 * size, (t, got, want)
 
 
-def test_blend_shapes_on_curves_points_and_animated_points_match_usdskels_bake(tmp_path):
-    """UsdSkel applies blend shapes to every point-based prim, before skinning and on the points
-    of the time when they are animated. BakeSkinning is the oracle (SkinningQuery only skins)."""
-    path = _with_other_prims(tmp_path)
-    stage = Usd.Stage.Open(str(path))
+def _shape_weights(stage):
     anim = UsdSkel.Animation(stage.GetPrimAtPath("/World/Char/Anim"))
     anim.CreateBlendShapesAttr(["lift", "flare"])
     for t, w in ((0, [0.0, 0.0]), (10, [1.0, 0.3]), (20, [0.4, 1.5])):
         anim.CreateBlendShapeWeightsAttr().Set(Vt.FloatArray(w), t)
-    prims = ["/World/Char/Geo/Hair", "/World/Char/Geo/Dust", "/World/Char/Geo/Breathing"]
-    for p in prims:
-        n = len(UsdGeom.PointBased(stage.GetPrimAtPath(p)).GetPointsAttr().Get(0))
-        lift = UsdSkel.BlendShape.Define(stage, f"{p}/lift")
-        lift.CreateOffsetsAttr([Gf.Vec3f(0, 0.05 * (i % 3), 0) for i in range(n)])
-        flare = UsdSkel.BlendShape.Define(stage, f"{p}/flare")  # sparse
-        flare.CreatePointIndicesAttr([0, n // 2, n - 1])
-        flare.CreateOffsetsAttr([Gf.Vec3f(0.1, 0, 0), Gf.Vec3f(0, 0, 0.2), Gf.Vec3f(-0.1, 0.1, 0)])
-        binding = UsdSkel.BindingAPI(stage.GetPrimAtPath(p))
-        binding.CreateBlendShapesAttr(["lift", "flare"])
-        binding.CreateBlendShapeTargetsRel().SetTargets([lift.GetPath(), flare.GetPath()])
-    stage.GetRootLayer().Save()
+
+
+def _shapes_on(stage, p):
+    """A dense and a sparse blend shape on the point-based prim `p`."""
+    n = len(UsdGeom.PointBased(stage.GetPrimAtPath(p)).GetPointsAttr().Get(0))
+    lift = UsdSkel.BlendShape.Define(stage, f"{p}/lift")
+    lift.CreateOffsetsAttr([Gf.Vec3f(0, 0.05 * (i % 3), 0) for i in range(n)])
+    flare = UsdSkel.BlendShape.Define(stage, f"{p}/flare")  # sparse
+    flare.CreatePointIndicesAttr([0, n // 2, n - 1])
+    flare.CreateOffsetsAttr([Gf.Vec3f(0.1, 0, 0), Gf.Vec3f(0, 0, 0.2), Gf.Vec3f(-0.1, 0.1, 0)])
+    binding = UsdSkel.BindingAPI.Apply(stage.GetPrimAtPath(p))
+    binding.CreateBlendShapesAttr(["lift", "flare"])
+    binding.CreateBlendShapeTargetsRel().SetTargets([lift.GetPath(), flare.GetPath()])
+
+
+def _bake_both(path, tmp_path):
+    """Our bake and UsdSkel.BakeSkinning's of the stage at `path`."""
     run("bake", path, "-o", tmp_path / "out.usdc")
     ours = open_fresh(tmp_path / "out.usdc")
     pixar = Usd.Stage.Open(str(path))
     pixar.SetEditTarget(pixar.GetSessionLayer())
     assert UsdSkel.BakeSkinning(pixar.Traverse())
+    return ours, pixar
+
+
+def _worst_error(ours, pixar, p, times):
+    worst = 0.0
+    for t in times:
+        want, got = world_points(pixar, p, t), world_points(ours, p, t)
+        assert got is not None and len(got) == len(want), (p, t)
+        err = max((Gf.Vec3d(g) - Gf.Vec3d(w)).GetLength() for g, w in zip(got, want)) / diagonal(want)
+        worst = max(worst, err)
+    return worst
+
+
+def test_blend_shapes_on_curves_points_and_animated_points_match_usdskels_bake(tmp_path):
+    """UsdSkel applies blend shapes to every point-based prim, before skinning and on the points
+    of the time when they are animated. BakeSkinning is the oracle (SkinningQuery only skins)."""
+    path = _with_other_prims(tmp_path)
+    stage = Usd.Stage.Open(str(path))
+    _shape_weights(stage)
+    prims = ["/World/Char/Geo/Hair", "/World/Char/Geo/Dust", "/World/Char/Geo/Breathing"]
+    for p in prims:
+        _shapes_on(stage, p)
+    stage.GetRootLayer().Save()
+    ours, pixar = _bake_both(path, tmp_path)
     unshaped = Usd.Stage.Open(str(path))
     moved = 0.0
     for p in prims:
+        err = _worst_error(ours, pixar, p, range(21))
+        assert err <= 1e-5, (p, err)
         for t in range(21):
-            want, got = world_points(pixar, p, t), world_points(ours, p, t)
-            err = max((Gf.Vec3d(g) - Gf.Vec3d(w)).GetLength() for g, w in zip(got, want)) / diagonal(want)
-            assert err <= 1e-5, (p, t, err)
+            got = world_points(ours, p, t)
             skinned = usdskel_points(unshaped, p, t)  # skinning without the shapes
             to_world = UsdGeom.Xformable(unshaped.GetPrimAtPath(p)).ComputeLocalToWorldTransform(t)
             moved = max(moved, max((Gf.Vec3d(g) - to_world.Transform(s)).GetLength()
                                    for g, s in zip(got, skinned)))
     assert moved > 0.05, "the shapes moved the points beyond skinning alone"
+
+
+def test_blend_shapes_move_a_point_based_prim_without_joint_influences(tmp_path):
+    """A curve bound to the skeleton (inherited from the SkelRoot) for its blend shapes alone:
+    UsdSkel deforms it by its shapes and no skinning."""
+    path = _with_other_prims(tmp_path)
+    stage = Usd.Stage.Open(str(path))
+    _shape_weights(stage)
+    whisker = UsdGeom.BasisCurves.Define(stage, "/World/Char/Geo/Whisker")
+    pts, _, _ = _leg_points(rings=3, around=4)
+    whisker.CreatePointsAttr(pts)
+    whisker.CreateCurveVertexCountsAttr([len(pts)])
+    _shapes_on(stage, "/World/Char/Geo/Whisker")
+    stage.GetRootLayer().Save()
+    ours, pixar = _bake_both(path, tmp_path)
+    p = "/World/Char/Geo/Whisker"
+    assert _worst_error(ours, pixar, p, range(21)) <= 1e-5
+    rest = world_points(Usd.Stage.Open(str(path)), p, 10)
+    moved = max((Gf.Vec3d(g) - Gf.Vec3d(r)).GetLength() for g, r in zip(world_points(ours, p, 10), rest))
+    assert moved > 0.05, "the shapes moved the curve"
+    info = run_json("info", path)
+    whisker_info = [q for q in info["pointBased"] if q["path"] == p]
+    assert len(whisker_info) == 1 and whisker_info[0]["blendShapes"] == ["lift", "flare"]
+    assert whisker_info[0]["skeleton"] is None
+    assert f"point-based {p}: 12 points, not skinned, 2 blend shapes" in run("info", path).stdout
 
 
 def test_info_lists_every_prim_usdskel_deforms_and_why_it_skips_one(tmp_path):

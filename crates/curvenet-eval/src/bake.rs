@@ -358,7 +358,7 @@ impl Job {
             Deformed::PointBased(i) => BakedPrim {
                 path: scene.point_based[i].path.clone(),
                 points: Vec::with_capacity(capacity),
-                was_skinned: true,
+                was_skinned: scene.point_based[i].binding.is_some(),
                 ..BakedPrim::default()
             },
         });

@@ -214,7 +214,8 @@ pub struct PointBasedPrim {
     pub points_animated: bool,
     /// The blend shapes UsdSkel applies to the rest points before skinning, as on a mesh.
     pub blend_shapes: Option<BlendShapes>,
-    pub binding: SkelBinding,
+    /// `None`: blend shapes alone deform it (it has no joint influences).
+    pub binding: Option<SkelBinding>,
 }
 
 /// A prim UsdSkel moves as a whole: a boundable prim that is not point-based (Sphere, Cube, ...)

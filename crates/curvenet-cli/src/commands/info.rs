@@ -44,11 +44,14 @@ pub fn run(stage: &Path, as_json: bool) -> Result<ExitCode> {
         );
     }
     for p in &scene.point_based {
+        let skin = match &p.binding {
+            Some(b) => skinned_to(scene, b),
+            None => "not skinned".into(),
+        };
         println!(
-            "  point-based {}: {} points, {}{}",
+            "  point-based {}: {} points, {skin}{}",
             p.path,
             p.points.len(),
-            skinned_to(scene, &p.binding),
             shapes_note(p.blend_shapes.as_ref())
         );
     }
@@ -170,7 +173,7 @@ pub fn report(
                 "points": p.points.len(),
                 "blendShapes": shape_names(p.blend_shapes.as_ref()),
             });
-            merged(own, binding_json(scene, Some(&p.binding)))
+            merged(own, binding_json(scene, p.binding.as_ref()))
         })
         .collect();
     let rigid: Vec<_> = scene

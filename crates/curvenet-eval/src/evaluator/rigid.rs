@@ -74,8 +74,13 @@ impl Evaluator {
     ) -> Result<Vec<Vec3>, EvalError> {
         let path = self.scene.point_based[i].path.clone();
         let to_world = self.reader.local_to_world(&path, time)?;
-        let skeleton = self.scene.point_based[i].binding.skeleton;
-        self.skeleton_pose(poses, skeleton, time)?;
+        let skeleton = self.scene.point_based[i]
+            .binding
+            .as_ref()
+            .map(|b| b.skeleton);
+        if let Some(s) = skeleton {
+            self.skeleton_pose(poses, s, time)?;
+        }
         let animated = match self.scene.point_based[i].points_animated {
             true => Some(self.reader.points_at(&path, time)?),
             false => None,
@@ -87,10 +92,14 @@ impl Evaluator {
             .as_deref()
             .or(animated.as_deref())
             .unwrap_or(&prim.points);
-        let pose = poses[skeleton]
+        // Without joint influences the blend shapes are all there is.
+        let (Some(b), Some(s)) = (&prim.binding, skeleton) else {
+            return Ok(rest.to_vec());
+        };
+        let pose = poses[s]
             .as_ref()
             .ok_or_else(|| UsdError::prim(self.reader.file(), &path, "no skeleton pose"))?;
-        let (points, _) = Self::skin(rest, &prim.binding, pose, &to_world);
+        let (points, _) = Self::skin(rest, b, pose, &to_world);
         Ok(points)
     }
 }

@@ -21,12 +21,14 @@ impl StageReader {
         let points = self.points(path)?;
         let prim = self.prim(path)?;
         let binding = self.read_binding(&prim, points.len(), skeletons, unskinned)?;
-        let Some(binding) = binding else {
+        // UsdSkel deforms a prim with blend shapes even when it has no joint influences.
+        let blend_shapes = self.read_blend_shapes(&prim, points.len(), skeletons)?;
+        if binding.is_none() && blend_shapes.is_none() {
             return Ok(None);
-        };
+        }
         Ok(Some(PointBasedPrim {
             path: path.to_string(),
-            blend_shapes: self.read_blend_shapes(&prim, points.len(), skeletons)?,
+            blend_shapes,
             points,
             points_animated: self.points_animated(path)?,
             binding,
