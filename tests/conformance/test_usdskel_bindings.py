@@ -527,7 +527,8 @@ def test_the_baked_skel_root_is_an_xform_bounded_by_the_baked_prims_as_usdskel_b
     for stage in (ours, pixar):
         assert stage.GetPrimAtPath("/World/Char").GetTypeName() == "Xform"
     hint = ours.GetPrimAtPath("/World/Char").GetAttribute("extentsHint")
-    assert hint.Get(10) is None, "the stale hint is blocked"
+    assert list(hint.Get(10)) != [Gf.Vec3f(-1, 0, -1), Gf.Vec3f(1, 3, 1)], "the stale hint is replaced"
+    # (test_extents_hint.py checks the fresh one against usd-core.)
     purposes = UsdGeom.Imageable.GetOrderedPurposeTokens()
     for t in range(21):
         got, want = (UsdGeom.BBoxCache(t, purposes).ComputeWorldBound(s.GetPrimAtPath("/World/Char"))

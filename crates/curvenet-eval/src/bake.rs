@@ -4,8 +4,13 @@
 
 use crate::evaluator::{Deformed, Evaluator, Moved};
 use crate::EvalError;
-use curvenet_usd::bake::{write_bake_as, write_clip_manifest, BakeLayer, BakeOutput, BakedPrim};
+use curvenet_geom::Aabb;
+use curvenet_usd::bake::{
+    write_bake_as, write_clip_manifest, BakeLayer, BakeOutput, BakedPrim, BakedRoot,
+};
+use curvenet_usd::read::{BakedBounds, ModelPrims};
 use curvenet_usd::{tokens, UsdError};
+use glam::Vec3;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -191,7 +196,7 @@ pub fn bake_with(
         written.push(clips[k].display().to_string());
     }
     if let ChunkPart::One(k) = chunking.part {
-        let meta = job.layer(stage, chunks[k], Vec::new());
+        let meta = job.layer(stage, chunks[k], Vec::new(), Vec::new());
         return Ok(job.report(&clips[k], &meta, written, seconds));
     }
     // Stitch: every clip must be there, or a renderer would read holes.
@@ -206,7 +211,7 @@ pub fn bake_with(
         .into());
     }
     let clock = Instant::now();
-    let meta = job.layer(stage, &all, Vec::new());
+    let meta = job.layer(stage, &all, Vec::new(), Vec::new());
     let manifest = manifest_path(out);
     write_clip_manifest(&manifest, &meta)?;
     // The clips and the manifest sit beside `out`, which names them as it names any layer.
@@ -255,6 +260,8 @@ struct Job {
     deformed: Vec<Deformed>,
     /// The prims baked as transforms.
     moved: Vec<Moved>,
+    /// The SkelRoots above the baked prims, which the bake retypes and bounds afresh.
+    roots: Vec<ModelPrims>,
 }
 
 impl Job {
@@ -292,19 +299,44 @@ impl Job {
             .into_iter()
             .filter(|d| !matches!(d, Deformed::Mesh(m) if moved.contains(&Moved::Mesh(*m))))
             .collect();
-        Ok(Job {
+        let mut job = Job {
             eval,
             frames,
             deformed,
             moved,
-        })
+            roots: Vec::new(),
+        };
+        let baked: Vec<String> = job.slots(0).into_iter().map(|p| p.path).collect();
+        let reader = job.eval.reader();
+        job.roots = reader
+            .skel_roots_above(baked.iter().map(String::as_str))
+            .iter()
+            .map(|r| reader.model_prims(r))
+            .collect::<Result<_, _>>()?;
+        Ok(job)
     }
 
-    /// The layer's description with no samples yet.
-    fn layer(&mut self, stage: &Path, frames: &[f64], mut meshes: Vec<BakedPrim>) -> BakeLayer {
+    /// The layer's description, with the samples given (none: only the description).
+    fn layer(
+        &mut self,
+        stage: &Path,
+        frames: &[f64],
+        mut meshes: Vec<BakedPrim>,
+        mut hints: Vec<Vec<Vec<Vec3>>>,
+    ) -> BakeLayer {
         if meshes.is_empty() {
             meshes = self.slots(0);
         }
+        hints.resize(self.roots.len(), Vec::new());
+        let skel_roots = self
+            .roots
+            .iter()
+            .zip(hints)
+            .map(|(r, extents_hints)| BakedRoot {
+                path: r.path().to_string(),
+                extents_hints,
+            })
+            .collect();
         let reader = self.eval.reader();
         BakeLayer {
             source: stage.to_path_buf(),
@@ -314,7 +346,7 @@ impl Job {
             up_axis: reader.root_metadata_token(tokens::UP_AXIS),
             meters_per_unit: reader.root_metadata_double(tokens::METERS_PER_UNIT),
             default_prim: reader.default_prim(),
-            skel_roots: reader.skel_roots_above(meshes.iter().map(|m| m.path.as_str())),
+            skel_roots,
             meshes,
         }
     }
@@ -376,6 +408,7 @@ impl Job {
     ) -> Result<BakeLayer, EvalError> {
         let clock = Instant::now();
         let mut baked = self.slots(frames.len());
+        let mut hints = vec![Vec::with_capacity(frames.len()); self.roots.len()];
         for (i, &t) in frames.iter().enumerate() {
             let frame = self.eval.evaluate(t)?;
             // The frame lists every deformed prim, rigid meshes included; the slots skip those.
@@ -393,6 +426,7 @@ impl Job {
             for (slot, (_, xf)) in transform_slots.iter_mut().zip(frame.transforms) {
                 slot.transforms.push(xf);
             }
+            self.extents_hints(&baked, t, &mut hints)?;
             if progress(i + 1, frames.len()).is_break() {
                 return Err(EvalError::Cancelled {
                     file: out.to_path_buf(),
@@ -402,7 +436,36 @@ impl Job {
             }
         }
         seconds.evaluate += clock.elapsed().as_secs_f64();
-        Ok(self.layer(stage, frames, baked))
+        Ok(self.layer(stage, frames, baked, hints))
+    }
+
+    /// Appends each SkelRoot's `extentsHint` at `time` over the frame just baked (the last
+    /// sample of each slot) to `hints`.
+    fn extents_hints(
+        &mut self,
+        baked: &[BakedPrim],
+        time: f64,
+        hints: &mut [Vec<Vec<Vec3>>],
+    ) -> Result<(), EvalError> {
+        if self.roots.is_empty() {
+            return Ok(());
+        }
+        let mut bounds = BakedBounds::default();
+        for slot in baked {
+            if let Some(points) = slot.points.last() {
+                bounds
+                    .extents
+                    .insert(slot.path.clone(), Aabb::from_points(points));
+            }
+            if let Some(xf) = slot.transforms.last() {
+                bounds.transforms.insert(slot.path.clone(), *xf);
+            }
+        }
+        bounds.extents.extend(self.eval.skeleton_bounds(time));
+        for (root, out) in self.roots.iter().zip(hints) {
+            out.push(self.eval.reader().extents_hint(root, time, &bounds)?);
+        }
+        Ok(())
     }
 
     fn points_per_frame(&self) -> usize {

@@ -1,6 +1,7 @@
 use crate::deformers::Bound;
 use crate::pose::{apply_adjustment, knot_rotation, SkelPose};
 use crate::EvalError;
+use curvenet_geom::Aabb;
 use curvenet_model::{AnimMap, DeformerMethod, Scene, SkelBinding};
 use curvenet_usd::{tokens, StageReader, UsdError};
 use glam::{DMat4, Vec3};
@@ -216,9 +217,10 @@ impl Evaluator {
         Ok(())
     }
 
-    fn pose(&mut self, s: usize, time: f64) -> Result<SkelPose, UsdError> {
+    /// Skeleton `s`'s joints at `time`, each in its parent's space: animated, or at rest.
+    fn joint_locals(&mut self, s: usize, time: f64) -> Result<Vec<DMat4>, UsdError> {
         let skel = &self.scene.skeletons[s];
-        let local = match &self.anims[s] {
+        Ok(match &self.anims[s] {
             Some((anim, map)) if !map.is_empty() => {
                 let pose = self.reader.joint_pose(anim, time)?;
                 map.local_transforms(&skel.skeleton, &pose).map_err(|e| {
@@ -244,12 +246,34 @@ impl Evaluator {
                 ))
             }
             _ => skel.skeleton.rest_local.clone(),
-        };
+        })
+    }
+
+    fn pose(&mut self, s: usize, time: f64) -> Result<SkelPose, UsdError> {
+        let local = self.joint_locals(s, time)?;
+        let skel = &self.scene.skeletons[s];
         let path = skel.path.clone();
         Ok(SkelPose {
             skinning: skel.skeleton.skinning_from_local(&local),
             to_world: self.reader.local_to_world(&path, time)?,
         })
+    }
+
+    /// Each skeleton's box at `time`, in its own space: its posed joints' origins, the extent
+    /// UsdSkel's Skeleton computes for bounds. A skeleton with no pose has none.
+    pub fn skeleton_bounds(&mut self, time: f64) -> Vec<(String, Aabb)> {
+        (0..self.scene.skeletons.len())
+            .filter_map(|s| {
+                let local = self.joint_locals(s, time).ok()?;
+                let skel = &self.scene.skeletons[s];
+                let joints = skel.skeleton.world_from_local(&local);
+                let origins: Vec<Vec3> = joints
+                    .iter()
+                    .map(|m| m.w_axis.truncate().as_vec3())
+                    .collect();
+                Some((skel.path.clone(), Aabb::from_points(&origins)))
+            })
+            .collect()
     }
 
     fn skeleton_pose<'a>(

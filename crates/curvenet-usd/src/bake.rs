@@ -11,7 +11,6 @@
 
 use crate::error::UsdError;
 use crate::layer::{LayerFile, LayerHeader, Specs};
-use crate::read::SkelRootAbove;
 use crate::tokens::{
     self, EXTENT, JOINT_INDICES, JOINT_WEIGHTS, POINTS, SKEL_SKELETON, XFORM_OP_ORDER,
     XFORM_OP_TRANSFORM,
@@ -55,7 +54,16 @@ pub struct BakeLayer {
     pub default_prim: Option<String>,
     pub meshes: Vec<BakedPrim>,
     /// The SkelRoots above the baked prims: retyped `Xform` in the baked layer.
-    pub skel_roots: Vec<SkelRootAbove>,
+    pub skel_roots: Vec<BakedRoot>,
+}
+
+/// A SkelRoot above baked prims, and its `extentsHint` per frame over the baked prims (empty
+/// where the layer carries no samples, as a stitching layer).
+#[derive(Clone, Debug, Default)]
+pub struct BakedRoot {
+    pub path: String,
+    /// `[min, max]` per purpose, per frame (see [`crate::StageReader::extents_hint`]).
+    pub extents_hints: Vec<Vec<Vec3>>,
 }
 
 /// The skinning influences a bake blocks, with their types.
@@ -97,10 +105,8 @@ pub fn write_bake_as(
     let mut layer = LayerFile::create(out);
     layer.edit("cannot build the baked layer", |s| {
         s.header(&header)?;
-        if !matches!(output, BakeOutput::Clip) {
-            for root in &bake.skel_roots {
-                retype_skel_root(s, root)?;
-            }
+        for root in std::mem::take(&mut bake.skel_roots) {
+            write_root(s, root, &bake.frames, output)?;
         }
         for mesh in meshes {
             s.over(&mesh.path)?;
@@ -114,7 +120,7 @@ pub fn write_bake_as(
                 BakeOutput::Stitch { clips, manifest } => {
                     switch_off_skinning(s, &mesh)?;
                     write_op_order(s, &mesh)?;
-                    write_clip_set(s, &mesh, &bake.frames, clips, manifest)?;
+                    write_clip_set(s, &mesh.path, &bake.frames, clips, manifest)?;
                 }
             }
         }
@@ -126,16 +132,39 @@ pub fn write_bake_as(
 /// Makes a SkelRoot an `Xform` in the baked layer, as `UsdSkel.BakeSkinning` does: nothing below
 /// it is skinned again, and bounds are the baked prims' own. A SkelRoot's bound is otherwise
 /// UsdSkel's estimate from the skeleton and the prims it skins, and with their skinning switched
-/// off it shrank to the bones (`UsdGeom.BBoxCache` does not look below a SkelRoot). An authored
-/// `extentsHint` held the unbaked character's bounds: it is blocked, so that a consumer that
-/// reads hints computes the baked bounds instead of culling with stale ones.
-fn retype_skel_root(s: &mut Specs<'_, '_>, root: &SkelRootAbove) -> Result<(), AuthoringError> {
-    s.define(&root.path, tokens::XFORM)?;
-    if root.extents_hint {
+/// off it shrank to the bones (`UsdGeom.BBoxCache` does not look below a SkelRoot). Its
+/// `extentsHint` is sampled afresh over the baked prims (BakeSkinning leaves the unbaked
+/// character's, which a consumer that culls by hints would trust): in the layer, in each clip,
+/// or from the clips through the stitching layer.
+fn write_root(
+    s: &mut Specs<'_, '_>,
+    root: BakedRoot,
+    frames: &[f64],
+    output: BakeOutput<'_>,
+) -> Result<(), AuthoringError> {
+    let hint = |s: &mut Specs<'_, '_>, root: BakedRoot| -> Result<(), AuthoringError> {
+        let values = root
+            .extents_hints
+            .into_iter()
+            .map(|h| Value::Vec3fVec(h.into_iter().map(to_gf_vec3f).collect()));
         s.attribute(&root.path, tokens::EXTENTS_HINT, "float3[]")?
-            .block()?;
+            .set_samples(samples(frames, values));
+        Ok(())
+    };
+    match output {
+        BakeOutput::Single => {
+            s.define(&root.path, tokens::XFORM)?;
+            hint(s, root)
+        }
+        BakeOutput::Clip => {
+            s.over(&root.path)?;
+            hint(s, root)
+        }
+        BakeOutput::Stitch { clips, manifest } => {
+            s.define(&root.path, tokens::XFORM)?;
+            write_clip_set(s, &root.path, frames, clips, manifest)
+        }
     }
-    Ok(())
 }
 
 /// The baked layer's metadata: the source sublayered (except in a clip, which holds only
@@ -191,14 +220,19 @@ pub fn write_clip_manifest(out: &Path, bake: &BakeLayer) -> Result<(), UsdError>
                 s.attribute(&mesh.path, &name, ty)?;
             }
         }
+        for root in &bake.skel_roots {
+            s.over(&root.path)?;
+            s.attribute(&root.path, tokens::EXTENTS_HINT, "float3[]")?;
+        }
         Ok(())
     })?;
     layer.save()
 }
 
+/// Points `path`'s clip-varying attributes at the clips.
 fn write_clip_set(
     s: &mut Specs<'_, '_>,
-    mesh: &BakedPrim,
+    path: &str,
     frames: &[f64],
     clips: &[(f64, String)],
     manifest: &str,
@@ -218,7 +252,7 @@ fn write_clip_set(
                     .collect(),
             ),
         ),
-        ("primPath".to_string(), Value::String(mesh.path.clone())),
+        ("primPath".to_string(), Value::String(path.to_string())),
         (
             "active".to_string(),
             Value::Vec2dVec(
@@ -242,7 +276,7 @@ fn write_clip_set(
     .into_iter()
     .collect();
     s.set_prim_field(
-        &mesh.path,
+        path,
         "clips",
         Value::Dictionary(
             [("default".to_string(), Value::Dictionary(set))]

@@ -38,6 +38,10 @@ pub const EXTENT: &str = "extent";
 /// UsdGeomModelAPI's cached bounds of a model, per purpose.
 pub const EXTENTS_HINT: &str = "extentsHint";
 pub const WIDTHS: &str = "widths";
+pub const PURPOSE: &str = "purpose";
+pub const VISIBILITY: &str = "visibility";
+/// An intrinsic shape's axis (Cylinder, Cone, Capsule, Plane).
+pub const AXIS: &str = "axis";
 pub const NORMALS: &str = "normals";
 pub const PRIMVARS_NORMALS: &str = "primvars:normals";
 pub const VELOCITIES: &str = "velocities";

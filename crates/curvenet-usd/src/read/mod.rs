@@ -21,6 +21,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 mod blend_shapes;
+mod bounds;
 mod overlay;
 mod point_based;
 mod prims;
@@ -29,8 +30,8 @@ mod skel_binding;
 #[cfg(test)]
 mod tests;
 
+pub use bounds::{BakedBounds, ModelPrims};
 pub use raw::RawCurvenet;
-pub use skel_binding::SkelRootAbove;
 
 /// openusd's reasons for refusing a file, minus the Rust type names some of them carry (which
 /// mean nothing to a rigger).

@@ -45,20 +45,9 @@ struct Found {
     value: Value,
 }
 
-/// A SkelRoot above baked prims, which the baked layer retypes (see `bake::write_bake_as`).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct SkelRootAbove {
-    pub path: String,
-    /// Whether some layer authors its `extentsHint`, which the bake makes stale.
-    pub extents_hint: bool,
-}
-
 impl StageReader {
     /// The SkelRoots above any of `prims` (every one, nested ones too), in path order.
-    pub fn skel_roots_above<'a>(
-        &self,
-        prims: impl IntoIterator<Item = &'a str>,
-    ) -> Vec<SkelRootAbove> {
+    pub fn skel_roots_above<'a>(&self, prims: impl IntoIterator<Item = &'a str>) -> Vec<String> {
         let mut roots = std::collections::BTreeSet::new();
         for path in prims {
             let mut at = path;
@@ -72,13 +61,7 @@ impl StageReader {
                 }
             }
         }
-        roots
-            .into_iter()
-            .map(|path| SkelRootAbove {
-                extents_hint: self.is_authored(&path, tokens::EXTENTS_HINT),
-                path,
-            })
-            .collect()
+        roots.into_iter().collect()
     }
 
     /// Where `prim` stands for UsdSkel's traversal of the SkelRoots.
