@@ -23,39 +23,125 @@ pub fn skin_points(
         .map(|k| Affine3A::from_mat4((*k * *geom_bind).as_mat4()))
         .collect();
     let post = Affine3A::from_mat4(post.as_mat4());
-    let post = (post != Affine3A::IDENTITY).then_some(post);
-    let n = influences.per_point();
-    let (indices, weights) = influences.arrays();
+    let job = Job {
+        joint: &joint,
+        post: (post != Affine3A::IDENTITY).then_some(post),
+        influences,
+    };
+    let fma = has_fma();
     out.par_chunks_mut(CHUNK)
         .enumerate()
         .for_each(|(c, chunk)| {
-            let base = c * CHUNK;
-            let rest = &rest[base..base + chunk.len()];
-            let skin = |p: Vec3, idx: &[u32], w: &[f32]| {
-                let p = Vec3A::from(p);
-                let mut acc = Vec3A::ZERO;
-                for (&j, &w) in idx.iter().zip(w) {
-                    if let Some(m) = joint.get(j as usize) {
-                        acc += m.transform_point3a(p) * w;
-                    }
-                }
-                match &post {
-                    Some(post) => post.transform_point3a(acc).into(),
-                    None => acc.into(),
-                }
-            };
-            if influences.is_rigid() {
-                for (o, &p) in chunk.iter_mut().zip(rest) {
-                    *o = skin(p, indices, weights);
-                }
-            } else {
-                let idx = indices[base * n..].chunks_exact(n);
-                let w = weights[base * n..].chunks_exact(n);
-                for (((o, &p), idx), w) in chunk.iter_mut().zip(rest).zip(idx).zip(w) {
-                    *o = skin(p, idx, w);
-                }
+            let rest = &rest[c * CHUNK..c * CHUNK + chunk.len()];
+            #[cfg(target_arch = "x86_64")]
+            if fma {
+                // SAFETY: `has_fma` found the CPU's FMA instructions, all the function needs.
+                unsafe { job.chunk_fma(c * CHUNK, rest, chunk) };
+                return;
             }
+            job.chunk(c * CHUNK, rest, chunk, blend);
         });
+}
+
+/// What every chunk of one `skin_points` call shares.
+struct Job<'a> {
+    /// Each joint's skinning transform after the geomBindTransform.
+    joint: &'a [Affine3A],
+    post: Option<Affine3A>,
+    influences: &'a Influences,
+}
+
+impl Job<'_> {
+    /// Skins the points from `base` on: `rest` into `out`, blending each point's influences by
+    /// `blend`. Inlined into each caller, so that it takes the caller's instruction set.
+    #[inline(always)]
+    fn chunk(
+        &self,
+        base: usize,
+        rest: &[Vec3],
+        out: &mut [Vec3],
+        blend: impl Fn(&[Affine3A], Vec3A, &[u32], &[f32]) -> Vec3A,
+    ) {
+        let (indices, weights) = self.influences.arrays();
+        let skin = |p: Vec3, idx: &[u32], w: &[f32]| {
+            let acc = blend(self.joint, Vec3A::from(p), idx, w);
+            match &self.post {
+                Some(post) => post.transform_point3a(acc).into(),
+                None => acc.into(),
+            }
+        };
+        if self.influences.is_rigid() {
+            for (o, &p) in out.iter_mut().zip(rest) {
+                *o = skin(p, indices, weights);
+            }
+        } else {
+            let n = self.influences.per_point();
+            let idx = indices[base * n..].chunks_exact(n);
+            let w = weights[base * n..].chunks_exact(n);
+            for (((o, &p), idx), w) in out.iter_mut().zip(rest).zip(idx).zip(w) {
+                *o = skin(p, idx, w);
+            }
+        }
+    }
+
+    /// [`Job::chunk`] with fused multiply-adds: half the instructions per influence, and this
+    /// kernel is bound by them. Runtime-dispatched, because the wheel and the binary are built
+    /// for the x86-64 baseline, which has no FMA, and glam uses FMA only when built for it.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "fma")]
+    fn chunk_fma(&self, base: usize, rest: &[Vec3], out: &mut [Vec3]) {
+        // A closure takes the function's target features, so `blend_fma` inlines into it.
+        self.chunk(base, rest, out, |joint, p, idx, w| {
+            blend_fma(joint, p, idx, w)
+        });
+    }
+}
+
+/// `Σ w · joint[j] · p` over one point's influences.
+#[inline(always)]
+fn blend(joint: &[Affine3A], p: Vec3A, idx: &[u32], w: &[f32]) -> Vec3A {
+    let mut acc = Vec3A::ZERO;
+    for (&j, &w) in idx.iter().zip(w) {
+        if let Some(m) = joint.get(j as usize) {
+            acc += m.transform_point3a(p) * w;
+        }
+    }
+    acc
+}
+
+/// [`blend`] in fused multiply-adds: four per influence where [`blend`] takes eight operations.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+#[inline]
+fn blend_fma(joint: &[Affine3A], p: Vec3A, idx: &[u32], w: &[f32]) -> Vec3A {
+    use std::arch::x86_64::{__m128, _mm_fmadd_ps, _mm_set1_ps, _mm_setzero_ps};
+    let (x, y, z) = (_mm_set1_ps(p.x), _mm_set1_ps(p.y), _mm_set1_ps(p.z));
+    let mut acc = _mm_setzero_ps();
+    for (&j, &w) in idx.iter().zip(w) {
+        if let Some(m) = joint.get(j as usize) {
+            let col = |v: Vec3A| -> __m128 { v.into() };
+            let t = _mm_fmadd_ps(col(m.matrix3.z_axis), z, col(m.translation));
+            let t = _mm_fmadd_ps(col(m.matrix3.y_axis), y, t);
+            let t = _mm_fmadd_ps(col(m.matrix3.x_axis), x, t);
+            acc = _mm_fmadd_ps(t, _mm_set1_ps(w), acc);
+        }
+    }
+    acc.into()
+}
+
+/// Whether to skin with fused multiply-adds: the CPU has them and `CURVENET_NO_FMA` is unset.
+/// Fused and plain arithmetic round differently (by about 1e-7 of the coordinates), so a farm
+/// mixing CPUs with and without FMA that wants bit-identical bakes sets the variable everywhere;
+/// it is also the benchmarks' baseline. Read once.
+pub fn has_fma() -> bool {
+    static FMA: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *FMA.get_or_init(|| {
+        #[cfg(target_arch = "x86_64")]
+        let cpu = std::arch::is_x86_feature_detected!("fma");
+        #[cfg(not(target_arch = "x86_64"))]
+        let cpu = false;
+        cpu && std::env::var_os("CURVENET_NO_FMA").is_none()
+    })
 }
 
 /// Skins normals the way UsdSkel does: each influence transforms the normal by the inverse
@@ -168,6 +254,74 @@ mod tests {
         assert!(out[0].abs_diff_eq(Vec3::new(2.0, 0.0, 2.0), 1e-6));
         assert!(out[1].abs_diff_eq(Vec3::new(1.0, 1.0, 1.0), 1e-6));
         assert!(out[2].abs_diff_eq(Vec3::new(0.0, 2.0, 0.0), 1e-6));
+    }
+
+    #[test]
+    fn fused_and_plain_blends_agree() {
+        // Four influences over eight joints that turn, scale and move: the two instruction sets
+        // round differently, and must stay far inside the 1e-5-of-the-diagonal tolerance.
+        let n = 1000;
+        let rest: Vec<Vec3> = (0..n)
+            .map(|i| {
+                let t = i as f32 * 0.37;
+                Vec3::new(t.sin() * 3.0, i as f32 * 0.01, t.cos() * 2.0)
+            })
+            .collect();
+        let (mut idx, mut w) = (Vec::new(), Vec::new());
+        for i in 0..n as i32 {
+            idx.extend([i % 8, (i + 3) % 8, (i + 5) % 8, (i + 6) % 8]);
+            w.extend([0.4, 0.3, 0.2, 0.1]);
+        }
+        let infl = Influences::new(&idx, &w, 4, false, n, None, 8).unwrap();
+        let joints: Vec<Affine3A> = (0..8)
+            .map(|j| {
+                let m = DMat4::from_scale_rotation_translation(
+                    DVec3::splat(1.0 + 0.1 * j as f64),
+                    DQuat::from_rotation_y(0.3 * j as f64) * DQuat::from_rotation_x(0.2),
+                    DVec3::new(j as f64, -0.5 * j as f64, 2.0),
+                );
+                Affine3A::from_mat4(m.as_mat4())
+            })
+            .collect();
+        let job = Job {
+            joint: &joints,
+            post: None,
+            influences: &infl,
+        };
+        let mut plain = vec![Vec3::ZERO; n];
+        job.chunk(0, &rest, &mut plain, blend);
+        let by_hand = |i: usize| -> Vec3 {
+            let (idx, w) = infl.of_point(i);
+            idx.iter()
+                .zip(w)
+                .map(|(&j, &w)| joints[j as usize].transform_point3(rest[i]) * w)
+                .sum()
+        };
+        for (i, p) in plain.iter().enumerate() {
+            assert!(
+                p.abs_diff_eq(by_hand(i), 1e-5),
+                "{i}: {p} vs {}",
+                by_hand(i)
+            );
+        }
+        if has_fma() {
+            let mut fused = vec![Vec3::ZERO; n];
+            // SAFETY: `has_fma` found FMA on this CPU.
+            #[cfg(target_arch = "x86_64")]
+            unsafe {
+                job.chunk_fma(0, &rest, &mut fused)
+            };
+            let worst = plain
+                .iter()
+                .zip(&fused)
+                .map(|(a, b)| (*a - *b).length())
+                .fold(0.0f32, f32::max);
+            assert!(worst < 1e-5, "fused and plain differ by {worst}");
+            assert!(
+                fused.iter().all(|p| p.length() > 0.1),
+                "fused wrote every point"
+            );
+        }
     }
 
     #[test]
