@@ -130,7 +130,7 @@ fn blend_fma(joint: &[Affine3A], p: Vec3A, idx: &[u32], w: &[f32]) -> Vec3A {
 }
 
 /// Whether to skin with fused multiply-adds: the CPU has them and `CURVENET_NO_FMA` is unset.
-/// Fused and plain arithmetic round differently (by about 1e-7 of the coordinates), so a farm
+/// Fused and plain arithmetic round differently (by up to 2e-7 of the diagonal), so a farm
 /// mixing CPUs with and without FMA that wants bit-identical bakes sets the variable everywhere;
 /// it is also the benchmarks' baseline. Read once.
 pub fn has_fma() -> bool {
