@@ -23,7 +23,7 @@ pub fn skin_points(
         .map(|k| Affine3A::from_mat4((*k * *geom_bind).as_mat4()))
         .collect();
     let post = Affine3A::from_mat4(post.as_mat4());
-    let job = Job {
+    let skinner = Skinner {
         joint: &joint,
         post: (post != Affine3A::IDENTITY).then_some(post),
         influences,
@@ -36,22 +36,22 @@ pub fn skin_points(
             #[cfg(target_arch = "x86_64")]
             if fma {
                 // SAFETY: `has_fma` found the CPU's FMA instructions, all the function needs.
-                unsafe { job.chunk_fma(c * CHUNK, rest, chunk) };
+                unsafe { skinner.chunk_fma(c * CHUNK, rest, chunk) };
                 return;
             }
-            job.chunk(c * CHUNK, rest, chunk, blend);
+            skinner.chunk(c * CHUNK, rest, chunk, blend);
         });
 }
 
 /// What every chunk of one `skin_points` call shares.
-struct Job<'a> {
+struct Skinner<'a> {
     /// Each joint's skinning transform after the geomBindTransform.
     joint: &'a [Affine3A],
     post: Option<Affine3A>,
     influences: &'a Influences,
 }
 
-impl Job<'_> {
+impl Skinner<'_> {
     /// Skins the points from `base` on: `rest` into `out`, blending each point's influences by
     /// `blend`. Inlined into each caller, so that it takes the caller's instruction set.
     #[inline(always)]
@@ -84,7 +84,7 @@ impl Job<'_> {
         }
     }
 
-    /// [`Job::chunk`] with fused multiply-adds: half the instructions per influence, and this
+    /// [`Skinner::chunk`] with fused multiply-adds: half the instructions per influence, and this
     /// kernel is bound by them. Runtime-dispatched, because the wheel and the binary are built
     /// for the x86-64 baseline, which has no FMA, and glam uses FMA only when built for it.
     #[cfg(target_arch = "x86_64")]
@@ -133,7 +133,7 @@ fn blend_fma(joint: &[Affine3A], p: Vec3A, idx: &[u32], w: &[f32]) -> Vec3A {
 /// Fused and plain arithmetic round differently (by up to 2e-7 of the diagonal), so a farm
 /// mixing CPUs with and without FMA that wants bit-identical bakes sets the variable everywhere;
 /// it is also the benchmarks' baseline. Read once.
-pub fn has_fma() -> bool {
+fn has_fma() -> bool {
     static FMA: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *FMA.get_or_init(|| {
         #[cfg(target_arch = "x86_64")]
@@ -283,13 +283,13 @@ mod tests {
                 Affine3A::from_mat4(m.as_mat4())
             })
             .collect();
-        let job = Job {
+        let skinner = Skinner {
             joint: &joints,
             post: None,
             influences: &infl,
         };
         let mut plain = vec![Vec3::ZERO; n];
-        job.chunk(0, &rest, &mut plain, blend);
+        skinner.chunk(0, &rest, &mut plain, blend);
         let by_hand = |i: usize| -> Vec3 {
             let (idx, w) = infl.of_point(i);
             idx.iter()
@@ -309,7 +309,7 @@ mod tests {
             // SAFETY: `has_fma` found FMA on this CPU.
             #[cfg(target_arch = "x86_64")]
             unsafe {
-                job.chunk_fma(0, &rest, &mut fused)
+                skinner.chunk_fma(0, &rest, &mut fused)
             };
             let worst = plain
                 .iter()
