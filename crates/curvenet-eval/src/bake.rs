@@ -418,6 +418,7 @@ impl Job {
                 .filter(|(d, _, _)| self.deformed.contains(d));
             let (point_slots, transform_slots) = baked.split_at_mut(self.deformed.len());
             for (slot, (_, points, normals)) in point_slots.iter_mut().zip(points) {
+                slot.extents.push(Aabb::from_points(&points));
                 slot.points.push(points);
                 if let (Some((_, out)), Some(n)) = (slot.normals.as_mut(), normals) {
                     out.push(n);
@@ -452,10 +453,8 @@ impl Job {
         }
         let mut bounds = BakedBounds::default();
         for slot in baked {
-            if let Some(points) = slot.points.last() {
-                bounds
-                    .extents
-                    .insert(slot.path.clone(), Aabb::from_points(points));
+            if let Some(extent) = slot.extents.last() {
+                bounds.extents.insert(slot.path.clone(), *extent);
             }
             if let Some(xf) = slot.transforms.last() {
                 bounds.transforms.insert(slot.path.clone(), *xf);

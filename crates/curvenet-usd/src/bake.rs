@@ -30,6 +30,8 @@ pub struct BakedPrim {
     pub path: String,
     /// Points per frame, in the prim's local space, in frame order.
     pub points: Vec<Vec<Vec3>>,
+    /// The box of each frame's `points`, written as its `extent` (one per frame of `points`).
+    pub extents: Vec<Aabb>,
     /// The prim's local transform per frame, written as its only xformOp
     /// (`xformOp:transform`), as `UsdSkel.BakeSkinning` writes rigidly bound prims. Points and
     /// transforms are not both baked for one prim.
@@ -327,18 +329,9 @@ fn write_samples(
         return Ok(());
     }
     let extents: Vec<Value> = mesh
-        .points
+        .extents
         .iter()
-        .map(|p| {
-            Value::Vec3fVec(
-                Aabb::from_points(p)
-                    .to_extent()
-                    .iter()
-                    .copied()
-                    .map(to_gf_vec3f)
-                    .collect(),
-            )
-        })
+        .map(|b| Value::Vec3fVec(b.to_extent().iter().copied().map(to_gf_vec3f).collect()))
         .collect();
     s.attribute(&mesh.path, EXTENT, "float3[]")?
         .set_samples(samples(frames, extents.into_iter()));
