@@ -73,33 +73,32 @@ impl Evaluator {
         time: f64,
     ) -> Result<Vec<Vec3>, EvalError> {
         let path = self.scene.point_based[i].path.clone();
-        let to_world = self.reader.local_to_world(&path, time)?;
-        let skeleton = self.scene.point_based[i]
-            .binding
-            .as_ref()
-            .map(|b| b.skeleton);
-        if let Some(s) = skeleton {
-            self.skeleton_pose(poses, s, time)?;
-        }
         let animated = match self.scene.point_based[i].points_animated {
             true => Some(self.reader.points_at(&path, time)?),
             false => None,
         };
         // Blend shapes act on the rest shape, before skinning, as on a mesh.
         let shaped = self.blend_shaped_points(i, time, animated.as_deref())?;
+        // Without joint influences the blend shapes are all there is.
+        let Some(skeleton) = self.scene.point_based[i]
+            .binding
+            .as_ref()
+            .map(|b| b.skeleton)
+        else {
+            let prim = &self.scene.point_based[i];
+            return Ok(shaped.or(animated).unwrap_or_else(|| prim.points.clone()));
+        };
+        let to_world = self.reader.local_to_world(&path, time)?;
+        self.skeleton_pose(poses, skeleton, time)?;
         let prim = &self.scene.point_based[i];
         let rest = shaped
             .as_deref()
             .or(animated.as_deref())
             .unwrap_or(&prim.points);
-        // Without joint influences the blend shapes are all there is.
-        let (Some(b), Some(s)) = (&prim.binding, skeleton) else {
-            return Ok(rest.to_vec());
+        let (Some(binding), Some(pose)) = (&prim.binding, &poses[skeleton]) else {
+            return Err(UsdError::prim(self.reader.file(), &path, "no skeleton pose").into());
         };
-        let pose = poses[s]
-            .as_ref()
-            .ok_or_else(|| UsdError::prim(self.reader.file(), &path, "no skeleton pose"))?;
-        let (points, _) = Self::skin(rest, b, pose, &to_world);
+        let (points, _) = Self::skin(rest, binding, pose, &to_world);
         Ok(points)
     }
 }
