@@ -59,5 +59,5 @@ CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$repo/target}" "$venv/bin/maturin" build -
 "$venv/bin/pip" download --quiet --disable-pip-version-check --no-deps -d "$CURVENET_WHEELS" \
     "$(grep '^numpy==' tests/requirements.txt)"
 
-echo "== conformance tests against usd-core"
-tools/pyenv.sh -m pytest tests/conformance -q -p no:cacheprovider
+echo "== conformance tests against usd-core (a skipped test fails the run: tests/conformance/conftest.py)"
+tools/pyenv.sh -m pytest tests/conformance -q -rs -p no:cacheprovider

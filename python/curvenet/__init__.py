@@ -191,6 +191,19 @@ class EditSession:
         body.update({k: v for k, v in args.items() if v is not None})
         return json.loads(self._native.apply(json.dumps(body)))
 
+    def new_curvenet(self, mesh: str) -> dict[str, Any]:
+        """What a new curvenet on ``mesh`` defaults to, as the editor's create panel proposes
+        it: ``path`` (a free ``Curvenet<N>`` under the mesh's nearest SkelRoot, else under its
+        parent), ``restPose`` (``preceding`` when the mesh is skinned, else ``projection``),
+        ``parent``, ``skelRoot``, ``skeleton``."""
+        return json.loads(self._native.new_curvenet(mesh))
+
+    def find_joints(self, curvenet: str, query: str = "") -> tuple[list[str], str | None]:
+        """The joints of ``curvenet``'s skeleton a search for ``query`` finds, best first, as
+        full paths (the editor's joint search), and the one :meth:`bind` would take for it
+        (``None`` when it would refuse it)."""
+        return self._native.find_joints(curvenet, query)
+
     def create(
         self,
         curvenet: str,
@@ -275,13 +288,24 @@ class EditSession:
         knots: Sequence[int],
         joints: str | Sequence[str] | dict[str, float],
     ) -> dict[str, Any]:
-        """Bind knots to joints: a joint path, a list of paths (weight 1 each, as repeated
-        ``--joint``), or ``{path: weight}`` (``--joint path=w``)."""
+        """Bind knots to joints: a joint, a list of joints (weight 1 each, as repeated
+        ``--joint``), or ``{joint: weight}`` (``--joint joint=w``). A joint is its path, its own
+        name or any unique end of its path (whole components), as ``--joint`` takes it; the
+        result's ``joints`` are full paths. An ambiguous or unknown name raises
+        :class:`EditError` naming the candidates."""
         if isinstance(joints, str):
             joints = [joints]
         pairs = joints.items() if isinstance(joints, dict) else ((j, 1.0) for j in joints)
         weights = [{"joint": j, "weight": float(w)} for j, w in pairs]
         return self._apply("bind", curvenet, knots=[int(k) for k in knots], joints=weights)
+
+    def bind_from_skin(self, curvenet: str, knots: Sequence[int] | None = None) -> dict[str, Any]:
+        """Bind knots (default: every knot) by the skin under them (``curvenet bind
+        --from-skin``): each takes the mesh's joint weights at its surface point, so it moves
+        with the skinned surface it sits on. The result maps each knot to the joints it took."""
+        return self._apply(
+            "bind-skin", curvenet, knots=None if knots is None else [int(k) for k in knots]
+        )
 
     def unbind(
         self, curvenet: str, knots: Sequence[int], joints: Sequence[str] | None = None

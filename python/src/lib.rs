@@ -345,6 +345,32 @@ impl EditSession {
     fn take_warnings(&mut self) -> Vec<String> {
         self.session.take_warnings()
     }
+
+    /// What a new curvenet on `mesh` defaults to (`Session::new_curvenet`), as JSON text:
+    /// `path` (a free `Curvenet<N>` under the mesh's SkelRoot), `restPose`, `parent`,
+    /// `skelRoot`, `skeleton`.
+    fn new_curvenet(&self, py: Python<'_>, mesh: &str) -> PyResult<String> {
+        let proposal = self
+            .session
+            .new_curvenet(mesh)
+            .map_err(|e| edit_error(py, &e))?;
+        json_text(&proposal.to_json())
+    }
+
+    /// The joints `curvenet` binds to that a search for `query` finds, best first (full paths;
+    /// `Session::search_joints`), and the one binding `query` would take, or `None`.
+    fn find_joints(
+        &self,
+        py: Python<'_>,
+        curvenet: &str,
+        query: &str,
+    ) -> PyResult<(Vec<String>, Option<String>)> {
+        let found = self
+            .session
+            .search_joints(curvenet, query)
+            .map_err(|e| edit_error(py, &e))?;
+        Ok((found.matches, found.resolved.ok()))
+    }
 }
 
 #[pymodule]

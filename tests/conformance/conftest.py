@@ -45,6 +45,60 @@ def source_specs():
     return {p.name: p for p in source_layer().rootPrims if p.name != "GLOBAL"}
 
 
+# CI must not pass by skipping: a skipped test is a test that did not run, and a green run with
+# skips can hide a broken install (no chromium: the editor's browser tests skip; a binary built
+# without OpenSubdiv: the refine tests skip). So any skip fails the run, unless its node id (as
+# `-rs` prints it from the repository root: `tests/conformance/test_x.py::test_y`, or the file
+# alone for a module skipped whole) is listed here with why skipping it is legitimate in a
+# correct CI environment. Empty: none is
+# (tests/run_all.sh installs chromium, playwright comes with tests/requirements.txt, and the
+# binary under test is built with OpenSubdiv). xfail is not a skip: test_malformed's strict
+# xfails record known mishandlings and fail the run once fixed.
+ALLOWED_SKIPS: dict[str, str] = {}
+
+_skipped: list[tuple[str, str]] = []
+
+
+def _skip_reason(report):
+    longrepr = report.longrepr
+    if isinstance(longrepr, tuple) and len(longrepr) == 3:
+        return str(longrepr[2])
+    return str(longrepr)
+
+
+def _note_skip(report):
+    # An xfail is reported as skipped with `wasxfail`: it is no skip.
+    if report.skipped and not hasattr(report, "wasxfail") \
+            and report.nodeid not in ALLOWED_SKIPS:
+        _skipped.append((report.nodeid, _skip_reason(report)))
+
+
+def pytest_collectreport(report):
+    """A module skipped at collection (`pytest.skip(allow_module_level=True)`, `importorskip`)."""
+    _note_skip(report)
+
+
+def pytest_runtest_logreport(report):
+    _note_skip(report)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    """Fails an otherwise passing run that skipped a test not in ALLOWED_SKIPS."""
+    if _skipped and exitstatus == pytest.ExitCode.OK:
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
+
+
+def pytest_terminal_summary(terminalreporter):
+    if _skipped:
+        terminalreporter.section("skips fail the conformance run", red=True)
+        for nodeid, reason in _skipped:
+            terminalreporter.line(f"SKIPPED (not allowed) {nodeid}: {reason}", red=True)
+        terminalreporter.line(
+            "Install what the skipped tests need (tests/run_all.sh does), or, if a skip is "
+            "legitimate, add its node id with the reason to ALLOWED_SKIPS in "
+            "tests/conformance/conftest.py.", red=True)
+
+
 def pytest_generate_tests(metafunc):
     """A test asking for `schema_property` runs once per property declared
     in the schema source, getting (type name, Sdf.PropertySpec)."""

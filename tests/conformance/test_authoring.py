@@ -118,6 +118,30 @@ def test_binding_to_arm_joints_skins_in_usdskel(session):
     assert cli.max_distance(before, after) > 1e-4
 
 
+def test_bind_takes_a_joints_own_name_and_reports_its_full_path(session):
+    tmp, shot, _, _ = session
+    stage = cli.open_fresh(shot)
+    arm = [j for j in joint_paths(stage) if j.split("/")[-1] in ARM]
+    knots = knots_of(stage)
+    rig = tmp / "rig.usda"
+    before = rig.read_bytes()
+    # The shoulder joint by its own name: what binding it by its full path wrote before.
+    out = cli.run_json("bind", shot, NET, "--knots", ",".join(map(str, knots[:2])), "--joint", ARM[0],
+                       "--layer", rig)
+    assert out["joints"] == [[arm[0], 1.0]], out
+    assert rig.read_bytes() == before
+    # And the last two components of the wrist's path, weighted, as the text report says.
+    proc = cli.run("bind", shot, NET, "--knots", ",".join(map(str, knots[2:])), "--joint",
+                   f"{ARM[1]}=0.25", "--joint", f"{ARM[1]}/{ARM[2]}=0.75", "--layer", rig)
+    assert f"to {arm[1]}=0.25, {arm[2]}=0.75;" in proc.stdout, proc.stdout
+    assert rig.read_bytes() == before, "the binding the full paths made"
+    # Part of a name is not a suffix: refused, pointing at the joint it looks like.
+    proc = cli.run("bind", shot, NET, "--knots", "0", "--joint", "arm_joint_L__4_", "--layer", rig, check=False)
+    assert proc.returncode == 1
+    assert f'unknown joint "arm_joint_L__4_"; did you mean {arm[0]}?' in proc.stderr, proc.stderr
+    assert rig.read_bytes() == before
+
+
 def test_everything_outside_the_curvenet_is_unchanged(session):
     _, shot, _, _ = session
     ours = cli.open_fresh(shot)

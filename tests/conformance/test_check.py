@@ -73,7 +73,8 @@ CASES = [
      "unreadable", "skel:joints"),
     ("knot off surface", move_point(0, (0, 0.5, 0)), "knot-off-surface", "points"),
     ("zero-length spline", collapse_spline, "zero-length-spline", "curvenet:splineIndices"),
-    ("partly bound", scale_weights(0, 0.0), "partly-bound", "primvars:skel:jointWeights"),
+    # On a skinned mesh a knot bound to nothing stays at rest while the body moves.
+    ("partly bound", scale_weights(0, 0.0), "unbound-knots", "primvars:skel:jointWeights"),
     ("weights not normalised", scale_weights(3, 0.5), "weights-not-normalized", "primvars:skel:jointWeights"),
     ("overlap", copy_net, "overlapping-curvenets", "curvenet:surface"),
     ("profile cannot bind", lambda s: attr(s, "curvenet:samplesPerSpline").Set(0), "profile-cannot-bind",

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from pxr import Gf, Sdf, Usd, UsdGeom
 
-from curvenet_cli import EXAMPLE_SHOT, REPO, binary, open_fresh
+from curvenet_cli import ASSETS, EXAMPLE_SHOT, REPO, binary, open_fresh
 
 CHROMIUM = Path("/usr/bin/chromium")
 ARGS = ["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--no-sandbox",
@@ -118,9 +118,13 @@ def test_draw_bind_save_and_a_refused_bind(page, arm):
     click_world(page, near[0]["world"])
     click_world(page, near[1]["world"], shift=True)
     assert len(state(page)["selected"]) == 2, state(page)
-    page.fill("#joint", "shoulder")
+    # The elbow by its own name: the search lists its full path, and that is what is bound.
+    page.fill("#joint", "elbow")
+    page.wait_for_selector("#joint-matches li[data-joint='shoulder/elbow']")
+    assert page.text_content("#joint-note") == "binds shoulder/elbow"
     page.click("#bind")
-    page.wait_for_function("document.querySelector('#message').className === 'ok'")
+    page.wait_for_function("document.querySelector('#message').textContent === 'bound to shoulder/elbow'")
+    assert page.get_attribute("#message", "class") == "ok"
     # A joint the skeleton lacks: the one-line message shows, nothing changes.
     page.fill("#joint", "no/such/joint")
     page.click("#bind")
@@ -130,10 +134,11 @@ def test_draw_bind_save_and_a_refused_bind(page, arm):
                            "document.querySelector('meta[name=curvenet-token]').content}})"
                            ".then(r => r.json())")
     assert [op["op"] for op in status["history"]] == ["draw", "bind"], status
+    assert status["history"][1]["joints"] == [{"joint": "shoulder/elbow", "weight": 1.0}], status
     page.click("#save")
     page.wait_for_function("curvenetTest.state().dirty === false")
     shot(page, "saved")
-    # usd-core: the new knots lie on the mesh and are bound to the shoulder.
+    # usd-core: the new knots lie on the mesh and are bound to the elbow.
     stage = open_fresh(arm / "shot.usda")
     prim = stage.GetPrimAtPath(net)
     points = UsdGeom.Points(prim).GetPointsAttr().Get()
@@ -148,7 +153,7 @@ def test_draw_bind_save_and_a_refused_bind(page, arm):
         assert abs((p[1] ** 2 + p[2] ** 2) ** 0.5 - 0.25) < 0.01, f"knot {k} is off the arm"
         infl = {joints[indices[k["index"] * per + j]]: weights[k["index"] * per + j]
                 for j in range(per) if weights[k["index"] * per + j] > 0}
-        assert infl == {"shoulder": 1.0}, infl
+        assert infl == {"shoulder/elbow": 1.0}, infl
 
 
 def test_split_a_curve_by_clicking_it_then_undo(page, arm):
@@ -285,7 +290,7 @@ def test_a_settings_change_is_previewed_saved_and_a_bad_value_refused(page, arm)
     reach = "#settings [data-property='curvenet:profile:dropoffDistance']"
     page.fill(reach, "-1")
     page.press(reach, "Enter")
-    page.wait_for_function("document.querySelector('#message').textContent.includes('must be at least 0')")
+    page.wait_for_function("document.querySelector('#message').textContent.includes('must be a distance of at least 0')")
     page.wait_for_function(f"document.querySelector(\"{reach}\").value === '0'")  # shown as it is
     status = page.evaluate("fetch('/api/status', {headers: {'X-Curvenet-Token': "
                            "document.querySelector('meta[name=curvenet-token]').content}})"
@@ -317,6 +322,123 @@ def test_pose_toggles_and_curvenet_visibility(page, arm):
     assert page.evaluate("curvenetTest.knots('/Arm/ElbowNet')") == []
     page.check("#net-visibility input[data-net='/Arm/ElbowNet']")
     assert len(page.evaluate("curvenetTest.knots('/Arm/ElbowNet')")) > 0
+
+
+def linear(hex_rgb):
+    """An sRGB hex colour in the linear space three.js keeps colours (and vertex colours) in."""
+    def channel(c):
+        c /= 255
+        return c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
+    return [channel((hex_rgb >> s) & 0xFF) for s in (16, 8, 0)]
+
+
+# overlay.js's colours: the mesh's own, the saturated one, the reach region's.
+NEUTRAL, STRONG, REACH = linear(0x9AA6B8), linear(0xFF3818), linear(0x20E0B0)
+
+
+def test_the_touched_points_overlay_and_the_reach_region_while_it_is_edited(page, arm):
+    mesh = "/Arm/Mesh"
+    page.evaluate("curvenetTest.showTime(24)")
+    page.wait_for_function("curvenetTest.state().shownTime === 24 && !curvenetTest.state().busy")
+    assert page.evaluate(f"curvenetTest.meshColors('{mesh}')") is None  # off: the plain mesh
+    # On at a bent frame: the page fetches the skinning-only frame and colours the mesh.
+    page.check("#show-touched")
+    page.wait_for_function("(t => t.time === 24 && t.meshes.length === 1)(curvenetTest.touched())")
+    touched = page.evaluate("curvenetTest.touched()")["meshes"][0]
+    values = touched["values"]
+    # The displacements are what the curvenet adds to skinning: the bake against the bake of
+    # the same shot with the curvenet's envelope at 0 (usd-core reads both).
+    deformed = baked_frame(arm, "shot.usda", 24)
+    skinned = baked_frame(arm, "shot_skin.usda", 24)
+    expected = [(d - s).GetLength() for d, s in zip(deformed, skinned)]
+    assert len(values) == len(expected)
+    assert max(abs(a - b) for a, b in zip(values, expected)) < 1e-5
+    # The threshold: 1 % of the mesh's bounding-box diagonal at rest.
+    stage = open_fresh(arm / "shot.usda")  # kept: a prim outlives no stage
+    rest = UsdGeom.Mesh(stage.GetPrimAtPath(mesh)).GetPointsAttr().Get()
+    lo = [min(p[k] for p in rest) for k in range(3)]
+    hi = [max(p[k] for p in rest) for k in range(3)]
+    diagonal = sum((b - a) ** 2 for a, b in zip(lo, hi)) ** 0.5
+    assert abs(touched["diagonal"] - diagonal) < 1e-6 * diagonal
+    limit = touched["limit"]
+    assert abs(limit - diagonal / 100) < 1e-9
+    # Each vertex coloured from the mesh's own colour (nothing moved) to the strong one (the
+    # threshold and beyond), by its displacement.
+    colors = page.evaluate(f"curvenetTest.meshColors('{mesh}')")
+    assert len(colors) == 3 * len(values)
+    for v, d in enumerate(values):
+        t = min(1.0, d / limit)
+        want = [a + (b - a) * t for a, b in zip(NEUTRAL, STRONG)]
+        assert max(abs(colors[3 * v + k] - want[k]) for k in range(3)) < 1e-5, (v, d)
+    # Where: the elbow, which the curvenet keeps round where skinning collapses it. The points
+    # the overlay saturates lie between the shoulder and wrist rings (x = 0.6 and 2.4 at rest),
+    # the largest move within the elbow's half of the arm, and the shoulder's end of the arm
+    # keeps the mesh's own colour.
+    saturated = [v for v, d in enumerate(values) if d >= limit]
+    assert len(saturated) > 50, len(saturated)
+    assert all(0.6 < rest[v][0] < 2.4 for v in saturated)
+    top = max(range(len(values)), key=values.__getitem__)
+    assert abs(rest[top][0] - 1.5417) < 0.5, rest[top]
+    assert all(values[v] < 0.05 * limit for v in range(len(values)) if rest[v][0] < 0.4)
+    page.wait_for_function("document.querySelector('#touched-summary').textContent.includes("
+                           f"'{len(saturated)} of {len(values)} points moved')")
+    shot(page, "touched-points")
+    # A higher threshold saturates fewer points.
+    page.fill("#touched-threshold", "5")
+    page.wait_for_function("curvenetTest.touched().percent === 5")
+    colors = page.evaluate(f"curvenetTest.meshColors('{mesh}')")
+    strong = sum(1 for v in range(len(values)) if abs(colors[3 * v] - STRONG[0]) < 1e-6
+                 and abs(colors[3 * v + 1] - STRONG[1]) < 1e-6)
+    assert 0 < strong < len(saturated), (strong, len(saturated))
+    page.uncheck("#show-touched")
+    page.wait_for_function(f"curvenetTest.meshColors('{mesh}') === null")
+
+    # The reach region: while the dropoff field is focused, the region inside the reach it
+    # holds (the fallback 0: derived from the curvenet, which spans the whole arm) ...
+    field = "#settings [data-property='curvenet:profile:dropoffDistance']"
+    region = "curvenetTest.reach()"
+    page.focus(field)
+    page.wait_for_function(f"{region}.shown && {region}.count !== null && !{region}.pending")
+    derived = page.evaluate(region)
+    assert derived["reach"] == "derived" and derived["mesh"] == mesh, derived
+    assert derived["count"] == derived["points"] == len(values), derived
+    # ... and for the value being typed, before it is applied: fewer points within 0.2.
+    page.fill(field, "0.2")
+    page.wait_for_function(f"{region}.text === '0.2' && !{region}.pending")
+    near = page.evaluate(region)
+    assert near["reach"] == "distance" and abs(near["radius"] - 0.2) < 1e-6, near
+    assert 0 < near["count"] < derived["count"], (near, derived)
+    # Inside tinted, beyond it dimmed: as many tinted vertices as the region counts.
+    colors = page.evaluate(f"curvenetTest.meshColors('{mesh}')")
+    tint = [a + (b - a) * 0.6 for a, b in zip(NEUTRAL, REACH)]
+    tinted = sum(1 for v in range(len(values))
+                 if max(abs(colors[3 * v + k] - tint[k]) for k in range(3)) < 1e-5)
+    dimmed = sum(1 for v in range(len(values))
+                 if max(abs(colors[3 * v + k] - 0.4 * NEUTRAL[k]) for k in range(3)) < 1e-5)
+    assert (tinted, dimmed) == (near["count"], len(values) - near["count"]), (tinted, dimmed, near)
+    assert page.text_content("#reach-summary").startswith(f"{near['count']} of {len(values)} points")
+    shot(page, "reach-region")
+    # Not yet applied: nothing was sent.
+    assert not state(page)["dirty"]
+    page.fill(field, "inf")
+    page.wait_for_function(f"{region}.text === 'inf' && !{region}.pending")
+    assert page.evaluate(region)["reach"] == "unlimited"
+    assert page.evaluate(region)["count"] == len(values)
+    # A value a reader refuses says so, and shows no region.
+    page.fill(field, "-1")
+    page.wait_for_function(f"{region}.text === '-1' && !{region}.pending")
+    assert "at least 0" in page.evaluate(region)["error"]
+    assert page.evaluate(f"curvenetTest.meshColors('{mesh}')") is None
+    # Applied (Enter): the set is sent and the preview ends with the field.
+    page.fill(field, "0.2")
+    page.press(field, "Enter")
+    page.wait_for_function("curvenetTest.state().dirty === true && !curvenetTest.state().busy")
+    page.wait_for_function(f"!{region}.shown && curvenetTest.meshColors('{mesh}') === null")
+    # Focused again: the region of the reach the curvenet now holds.
+    page.focus(field)
+    page.wait_for_function(f"{region}.shown && {region}.count !== null && !{region}.pending")
+    held = page.evaluate(region)
+    assert (held["reach"], held["count"]) == ("distance", near["count"]), held
 
 
 def test_key_an_adjustment_in_animator_mode_undo_redo_and_save(page, arm):
@@ -410,3 +532,65 @@ def test_create_takes_the_mesh_basis_deformer_and_rest_pose_from_the_panel(page,
     assert status["history"][-1] == {"op": "create", "curvenet": "/Arm/NewNet", "mesh": "/Arm/Mesh",
                                      "basis": "catmullRom", "deformer": "wire",
                                      "restPose": "projection"}, status["history"]
+
+
+CESIUM_ROOT = "/CesiumMan/Geom/Z_UP/Armature/Skeleton_torso_joint_1_3"
+CESIUM_FOOT = "Skeleton_torso_joint_1/leg_joint_L_1/leg_joint_L_2/leg_joint_L_3/leg_joint_L_5"
+
+
+@pytest.fixture
+def cesium_page(tmp_path):
+    """`curvenet edit` on a shot layer over CesiumMan (an outside character), in the browser."""
+    shot = tmp_path / "shot.usda"
+    layer = Sdf.Layer.CreateNew(str(shot))
+    layer.subLayerPaths.append(str(ASSETS / "CesiumMan.usdz"))
+    layer.Save()
+    proc = subprocess.Popen(
+        [str(binary()), "edit", "shot.usda", "--layer", "rig.usda", "--no-open", "--port", "0"],
+        cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, stdin=subprocess.DEVNULL,
+        text=True)
+    try:
+        url = proc.stdout.readline().strip()
+        with sync_api.sync_playwright() as p:
+            browser = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
+            page = browser.new_page(viewport={"width": 1200, "height": 800})
+            page.goto(url, timeout=90_000)
+            page.wait_for_function("window.curvenetTest && window.curvenetTest.state().ready",
+                                   timeout=60_000)
+            yield page
+            browser.close()
+    finally:
+        proc.kill()
+        proc.wait()
+
+
+def test_on_cesium_man_create_proposes_a_path_under_the_skel_root_and_the_search_finds_a_leaf(cesium_page):
+    page = cesium_page
+    # Not /Arm/NewNet: a free name under the mesh's SkelRoot, preceding on a skinned mesh.
+    page.wait_for_function(f"document.querySelector('#new-path').value === '{CESIUM_ROOT}/Curvenet1'")
+    assert page.input_value("#new-mesh") == f"{CESIUM_ROOT}/Cesium_Man_2"
+    assert page.input_value("#new-rest-pose") == "preceding"
+    page.click("#create")
+    page.wait_for_function(
+        f"curvenetTest.state().curvenets.some(n => n.path === '{CESIUM_ROOT}/Curvenet1')")
+    status = page.evaluate("fetch('/api/status', {headers: {'X-Curvenet-Token': "
+                           "document.querySelector('meta[name=curvenet-token]').content}})"
+                           ".then(r => r.json())")
+    sent = {k: v for k, v in status["history"][-1].items() if v is not None}
+    assert sent == {"op": "create", "curvenet": f"{CESIUM_ROOT}/Curvenet1",
+                    "mesh": f"{CESIUM_ROOT}/Cesium_Man_2", "basis": "bezier",
+                    "restPose": "preceding"}, status["history"]
+    # The next proposal is past the one just made.
+    page.wait_for_function(f"document.querySelector('#new-path').value === '{CESIUM_ROOT}/Curvenet2'")
+    # The joint search: the foot's own name finds its full path, which binding would take.
+    page.fill("#joint", "leg_joint_L_5")
+    page.wait_for_selector(f"#joint-matches li[data-joint='{CESIUM_FOOT}']")
+    assert page.eval_on_selector_all("#joint-matches li", "ls => ls.map(l => l.dataset.joint)") == [CESIUM_FOOT]
+    assert page.text_content("#joint-note") == f"binds {CESIUM_FOOT}"
+    # Half a name lists the joints it begins, each as its full path.
+    page.fill("#joint", "leg_joint_R")
+    page.wait_for_function("document.querySelectorAll('#joint-matches li').length === 4")
+    shown = page.eval_on_selector_all("#joint-matches li", "ls => ls.map(l => l.textContent)")
+    assert all(s.startswith("Skeleton_torso_joint_1/leg_joint_R_1") for s in shown), shown
+    assert page.text_content("#joint-note").startswith('unknown joint "leg_joint_R"')
+    shot(page, "cesium-joint-search")

@@ -155,6 +155,8 @@ OPS = [
     (["bind", "--knots", "7", "--joint", "shoulder=0.3", "--joint", "shoulder/elbow=0.7"],
      lambda s: s.bind(NET, [7], {"shoulder": 0.3, "shoulder/elbow": 0.7})),
     (["unbind", "--knots", "7"], lambda s: s.unbind(NET, [7])),
+    (["bind", "--from-skin", "--knots", "7"], lambda s: s.bind_from_skin(NET, [7])),
+    (["bind", "--from-skin"], lambda s: s.bind_from_skin(NET)),
     (["separate", "--knot", "4"], lambda s: s.separate(NET, 4)),
     (["merge", "--knots", "4,10"], lambda s: s.merge(NET, [4, 10])),
     (["mirror", "--normal", "0,1,0", "--point", "0,0,0"], lambda s: s.mirror(NET, normal=(0, 1, 0), point=(0, 0, 0))),
@@ -219,6 +221,63 @@ def test_a_refused_edit_raises_the_cli_message_and_changes_nothing(tmp_path):
     assert proc.stderr.strip() == f"curvenet: error: {e.value}"
     assert e.value.prim == "/Arm/ElbowNet"
     assert session.layer_text() == before and session.pending_diff() == ""
+
+
+def add_second_elbow(model):
+    """Gives the arm's skeleton a second joint named `elbow`, under the wrist."""
+    identity = "( (1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0), (0, 0, 0, 1) )"
+    lines = []
+    for line in model.read_text().splitlines():
+        t = line.lstrip()
+        if t.startswith(("uniform matrix4d[] bindTransforms", "uniform matrix4d[] restTransforms")):
+            line = f"{line[:-1]}, {identity}]"
+        elif t.startswith("uniform token[] joints"):
+            line = line.replace('"shoulder/elbow/wrist"]', '"shoulder/elbow/wrist", "shoulder/elbow/wrist/elbow"]')
+        lines.append(line)
+    model.write_text("\n".join(lines) + "\n")
+
+
+def test_bind_takes_a_joints_own_name_as_the_cli_does(tmp_path):
+    a, b = copy_arm(tmp_path / "cli"), copy_arm(tmp_path / "py")
+    net = "/Arm/ElbowNet"
+    # The wrist by its own name, in the CLI and in Python: the same layer, the full path reported.
+    out = cli.run_json("bind", a, net, "--knots", "0,3", "--joint", "wrist", "--layer", a.parent / "rig.usda")
+    assert out["joints"] == [["shoulder/elbow/wrist", 1.0]]
+    text = cli.run("bind", a, net, "--knots", "0", "--joint", "elbow/wrist", "--layer", a.parent / "rig.usda").stdout
+    assert "bound knot 0 to shoulder/elbow/wrist;" in text, text
+    session = curvenet.EditSession(b, layer=b.parent / "rig.usda")
+    assert session.bind(net, [0, 3], "wrist")["joints"] == [["shoulder/elbow/wrist", 1.0]]
+    assert session.bind(net, [0], {"elbow/wrist": 1})["joints"] == [["shoulder/elbow/wrist", 1.0]]
+    session.save()
+    assert (a.parent / "rig.usda").read_bytes() == (b.parent / "rig.usda").read_bytes()
+    # The search the editor shows, and what binding would take.
+    assert session.find_joints(net, "wrist") == (["shoulder/elbow/wrist"], "shoulder/elbow/wrist")
+    assert session.find_joints(net, "el")[0] == ["shoulder/elbow", "shoulder/elbow/wrist"]
+    assert session.find_joints(net, "el")[1] is None
+    # Where the create panel would put a new curvenet, and its rest pose.
+    proposal = session.new_curvenet("/Arm/Mesh")
+    assert (proposal["path"], proposal["restPose"], proposal["skelRoot"]) == ("/Arm/Curvenet1", "preceding", "/Arm")
+    # A part of a name is no joint: refused, suggesting the joint it looks like.
+    with pytest.raises(curvenet.EditError) as e:
+        session.bind(net, [0], "rist")
+    assert 'unknown joint "rist"; did you mean shoulder/elbow/wrist?' in str(e.value)
+
+
+def test_an_ambiguous_joint_name_is_refused_with_its_candidates_as_the_cli_does(tmp_path):
+    shot = copy_arm(tmp_path / "arm")
+    add_second_elbow(shot.parent / "model.usda")
+    proc = cli.run("bind", shot, "/Arm/ElbowNet", "--knots", "0", "--joint", "elbow", check=False)
+    assert proc.returncode == 1
+    session = curvenet.EditSession(shot)
+    before = session.layer_text()
+    with pytest.raises(curvenet.EditError) as e:
+        session.bind("/Arm/ElbowNet", [0], "elbow")
+    assert proc.stderr.strip() == f"curvenet: error: {e.value}"
+    assert ('joint "elbow" is ambiguous: it ends the paths of shoulder/elbow, shoulder/elbow/wrist/elbow'
+            in str(e.value)), e.value
+    assert session.layer_text() == before
+    # More of the path tells them apart.
+    assert session.bind("/Arm/ElbowNet", [0], "wrist/elbow")["joints"] == [["shoulder/elbow/wrist/elbow", 1.0]]
 
 
 # Animator keys, as `curvenet adjust` arguments and as EditSession.adjust with the same ones.

@@ -5,18 +5,16 @@ use crate::influences::{normalise, Influence};
 use crate::net::{handle_slot, BoundCurvenet};
 
 impl BoundCurvenet {
-    /// Binds each knot to `joints` (name, weight), replacing its binding: weights must be finite
-    /// and not negative, a joint listed twice has its weights summed, zero weights are dropped and
-    /// the rest normalised to add up to 1. One joint is the thesis' parent constraint; several are
+    /// Binds each knot to `joints` (name, weight), replacing its binding. A name is a joint's
+    /// path, its own name or a unique suffix of its path ([`crate::resolve_joint`]). Weights
+    /// must be finite and not negative, a joint listed twice has its weights summed, zero
+    /// weights are dropped and the rest normalised to add up to 1. One joint is the thesis' parent constraint; several are
     /// a blended constraint. The handles of every spline at the knot get the same influences.
     pub fn bind_knots(&mut self, knots: &[u32], joints: &[(&str, f32)]) -> Result<(), AuthorError> {
         self.edit(|net| {
             let mut inf: Vec<Influence> = Vec::with_capacity(joints.len());
             for &(name, weight) in joints {
-                let j = net
-                    .influences
-                    .joint_index(name)
-                    .ok_or_else(|| AuthorError::UnknownJoint(name.to_string()))?;
+                let j = net.influences.resolve_joint(name)?;
                 if !weight.is_finite() || weight < 0.0 {
                     return Err(AuthorError::BadWeight {
                         joint: name.to_string(),
@@ -37,7 +35,8 @@ impl BoundCurvenet {
     }
 
     /// Removes joints from the knots' bindings (all of them with `None`), renormalising what is
-    /// left; handles follow. Naming a joint the curvenet does not have is an error.
+    /// left; handles follow. Names resolve as [`BoundCurvenet::bind_knots`] reads them; naming a
+    /// joint the curvenet does not have is an error.
     pub fn unbind_knots(
         &mut self,
         knots: &[u32],
@@ -49,11 +48,7 @@ impl BoundCurvenet {
                 Some(names) => Some(
                     names
                         .iter()
-                        .map(|n| {
-                            net.influences
-                                .joint_index(n)
-                                .ok_or_else(|| AuthorError::UnknownJoint(n.to_string()))
-                        })
+                        .map(|n| net.influences.resolve_joint(n))
                         .collect::<Result<_, _>>()?,
                 ),
             };
@@ -77,7 +72,11 @@ impl BoundCurvenet {
     }
 
     /// Sets a knot's influences and its handles'.
-    fn set_knot_influences(&mut self, knot: u32, inf: &[Influence]) -> Result<(), AuthorError> {
+    pub(crate) fn set_knot_influences(
+        &mut self,
+        knot: u32,
+        inf: &[Influence],
+    ) -> Result<(), AuthorError> {
         let incident = self.splines_at(knot)?;
         let basis = self.basis();
         self.influences.per_point[knot as usize] = inf.to_vec();

@@ -126,16 +126,35 @@ pub enum AuthorError {
     ParameterOutOfRange { spline: usize, t: f32 },
     #[error("spline {spline}: the point nearest to the split position is the spline's {end} knot")]
     SplitAtEnd { spline: usize, end: End },
-    #[error("unknown joint {0:?}")]
-    UnknownJoint(String),
+    /// A joint name that is neither a joint's path nor a suffix of one
+    /// ([`crate::resolve_joint`]); `near` are the joints (full paths) it looks like.
+    #[error("unknown joint {joint:?}{}", did_you_mean(near))]
+    UnknownJoint { joint: String, near: Vec<String> },
+    /// A joint name that ends more than one joint's path: `candidates` are their full paths.
+    #[error("joint {joint:?} is ambiguous: it ends the paths of {}; give more of the path", candidates.join(", "))]
+    AmbiguousJoint {
+        joint: String,
+        candidates: Vec<String>,
+    },
     #[error("joint {joint:?} has weight {weight}; weights must be finite and not negative")]
     BadWeight { joint: String, weight: f32 },
     #[error("the weights add up to zero; bind to at least one joint with a positive weight")]
     ZeroWeights,
+    #[error("the skin has no joint weight on mesh triangle {triangle} under the knot, so it cannot bind by the skin there")]
+    NoSkinWeights { triangle: usize },
     #[error("joint {joint:?} mirrors to {mirrored:?}, which is not among the curvenet's joints")]
     UnmirroredJoint { joint: String, mirrored: String },
     #[error("the mirror plane's normal {0:?} has no direction")]
     BadPlane([f32; 3]),
     #[error("the curvenet would have more than 2^32 control points")]
     TooManyPoints,
+}
+
+/// `; did you mean A or B?` for the near names of an unknown joint (nothing without any).
+fn did_you_mean(near: &[String]) -> String {
+    match near {
+        [] => String::new(),
+        [one] => format!("; did you mean {one}?"),
+        [rest @ .., last] => format!("; did you mean {} or {last}?", rest.join(", ")),
+    }
 }

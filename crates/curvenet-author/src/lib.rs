@@ -56,24 +56,29 @@
 //!   [`mirror_joint_name`].
 //! * **Bind** ([`BoundCurvenet::bind_knots`], §4.2.6) — one or several weighted joints per knot,
 //!   normalised; handles follow their knot. One joint at weight 1 is the thesis' parent
-//!   constraint.
+//!   constraint. Joints are named as riggers type them ([`resolve_joint`]): a UsdSkel joint path,
+//!   the joint's own name, or any unique suffix of its path.
 
 pub mod bind;
 pub mod draw;
 pub mod edit;
 pub mod error;
 pub mod influences;
+pub mod joint_names;
 pub mod mirror;
 pub mod net;
 pub mod sizing;
+pub mod skin;
 pub mod split;
 
 pub use edit::Merged;
 pub use error::{AuthorError, End, InvariantError};
 pub use influences::{mirror_joint_name, Influence, PointInfluences};
+pub use joint_names::{resolve_joint, search_joints};
 pub use mirror::{Mirrored, Plane};
 pub use net::{empty_curvenet, handle_slot, knot_slot, BoundCurvenet, Remap, Role};
 pub use sizing::{HandleSizing, Options, SnapTolerance};
+pub use skin::SkinSampler;
 pub use split::{nearest_parameter, Split, SplitAt};
 
 #[cfg(test)]

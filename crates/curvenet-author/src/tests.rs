@@ -926,7 +926,10 @@ fn binding_normalises_weights_and_tangents_follow() {
     let before = n.clone();
     assert_eq!(
         n.bind_knots(&[b], &[("Hips/Tail", 1.0)]),
-        Err(AuthorError::UnknownJoint("Hips/Tail".into()))
+        Err(AuthorError::UnknownJoint {
+            joint: "Hips/Tail".into(),
+            near: vec![]
+        })
     );
     assert!(matches!(
         n.bind_knots(&[b], &[("A", -1.0)]),
@@ -950,6 +953,12 @@ fn binding_normalises_weights_and_tangents_follow() {
         Err(AuthorError::PointOutOfRange { .. })
     ));
     assert_eq!(n, before);
+    // A joint's own name (or any unique suffix of its path) binds and unbinds it.
+    let mut m = n.clone();
+    m.bind_knots(&[b], &[("L_Arm", 1.0)]).unwrap();
+    assert_eq!(m.influences().of_point(b), &[(2, 1.0)]);
+    m.unbind_knots(&[b], Some(&["L_Arm"])).unwrap();
+    assert!(m.influences().of_point(b).is_empty());
     // Unbinding one joint renormalises the rest; unbinding all leaves the knot free.
     n.unbind_knots(&[b], Some(&["Hips"])).unwrap();
     assert_eq!(n.influences().of_point(b), &[(2, 1.0)]);
@@ -958,7 +967,7 @@ fn binding_normalises_weights_and_tangents_follow() {
     valid(&n);
     assert!(matches!(
         n.unbind_knots(&[b], Some(&["Nope"])),
-        Err(AuthorError::UnknownJoint(_))
+        Err(AuthorError::UnknownJoint { .. })
     ));
     let pv = n.influences().to_packed();
     assert_eq!(pv.per_point(), 1);

@@ -3,6 +3,7 @@
 //! Reading goes through the same scene reader as the evaluator, in its collecting mode: a prim
 //! that would stop a bake is a finding here, and the rest of the stage is still checked.
 
+use curvenet_eval::Evaluator;
 use curvenet_geom::{Aabb, CubicBezier, Surface};
 use curvenet_model::{CurvenetPrim, DeformerMethod, Influences, MeshPrim, Scene};
 use curvenet_profile::deformer::ProfileDeformer;
@@ -10,6 +11,8 @@ use curvenet_usd::{tokens, StageReader, UsdError};
 use glam::{DMat4, Vec3};
 use serde::Serialize;
 use std::path::Path;
+
+mod reach;
 
 /// Default tolerance of a knot's distance to its surface, relative to the mesh's bounding-box
 /// diagonal (when `curvenet:surfaceTolerance` is 0).
@@ -94,14 +97,20 @@ pub fn check_with_overrides(
             findings.extend(weight_sums(&m.path, &b.influences, m.mesh.points.len()));
         }
     }
+    // Evaluating binds every deformer as a bake would; when that works, nothing need be bound
+    // again to find a curvenet the profile deformer cannot cut along.
+    let mut evaluator = Evaluator::open_with_overrides(path, overrides).ok();
     let mut sampled: Vec<(usize, Vec<Vec3>)> = Vec::new();
     for (i, c) in scene.curvenets.iter().enumerate() {
-        findings.extend(check_curvenet(&mut reader, &scene, c)?);
+        findings.extend(check_curvenet(&mut reader, &scene, c, evaluator.is_none())?);
         if let Some(samples) = world_samples(&mut reader, c, scene.time.start)? {
             sampled.push((i, samples));
         }
     }
     findings.extend(overlaps(&scene, &sampled));
+    if let Some(e) = evaluator.as_mut() {
+        findings.extend(reach::reach_findings(e, &mut reader, &scene)?);
+    }
     Ok(Report {
         file: path.display().to_string(),
         findings,
@@ -129,10 +138,13 @@ fn weight_sums(prim: &str, infl: &Influences, points: usize) -> Option<Finding> 
     ))
 }
 
+/// The findings of curvenet `c`; `bind`: whether to bind its profile deformer to find out if it
+/// can (the caller's evaluator did not).
 fn check_curvenet(
     reader: &mut StageReader,
     scene: &Scene,
     c: &CurvenetPrim,
+    bind: bool,
 ) -> Result<Vec<Finding>, UsdError> {
     let mut out = Vec::new();
     let net = &c.curvenet;
@@ -157,23 +169,45 @@ fn check_curvenet(
             ));
         }
     }
-    if let Some(b) = &c.binding {
-        let knots = net.knots();
-        let bound = knots
+    let knots = net.knots();
+    let bound = c.binding.as_ref().map_or(0, |b| {
+        knots
             .iter()
             .filter(|&&k| b.influences.of_point(k as usize).1.iter().sum::<f32>() > 0.0)
-            .count();
-        if bound > 0 && bound < knots.len() {
-            out.push(finding(
-                &c.path,
-                Some(tokens::JOINT_WEIGHTS),
-                "partly-bound",
-                format!(
-                    "{bound} of {} knots are bound to joints; the others have no weight",
-                    knots.len()
-                ),
-            ));
-        }
+            .count()
+    });
+    let skinned_mesh = c
+        .surface
+        .as_ref()
+        .and_then(|s| scene.meshes.iter().find(|m| &m.path == s))
+        .filter(|m| m.binding.is_some());
+    if let Some(mesh) = skinned_mesh.filter(|_| bound < knots.len()) {
+        // Unbound knots stay where they were drawn while skinning moves the surface under them,
+        // and the deformer pulls that surface back toward them.
+        out.push(finding(
+            &c.path,
+            Some(tokens::JOINT_WEIGHTS),
+            "unbound-knots",
+            format!(
+                "{} of {} knots are bound to nothing, so they stay at rest while skinning moves {} \
+                 under them; bind them by the skin (curvenet bind --from-skin) or to joints",
+                knots.len() - bound,
+                knots.len(),
+                mesh.path
+            ),
+        ));
+    } else if bound > 0 && bound < knots.len() {
+        out.push(finding(
+            &c.path,
+            Some(tokens::JOINT_WEIGHTS),
+            "partly-bound",
+            format!(
+                "{bound} of {} knots are bound to joints; the others have no weight",
+                knots.len()
+            ),
+        ));
+    }
+    if let Some(b) = &c.binding {
         out.extend(weight_sums(&c.path, &b.influences, net.points.len()));
     }
     let Some(mesh_path) = &c.surface else {
@@ -233,7 +267,7 @@ fn check_curvenet(
     let hopeless = out
         .iter()
         .any(|f| matches!(f.code, "empty" | "zero-length-spline"));
-    if !hopeless && net.deformer == DeformerMethod::Profile {
+    if bind && !hopeless && net.deformer == DeformerMethod::Profile {
         out.extend(profile_binds(c, mesh, to_mesh));
     }
     Ok(out)

@@ -21,6 +21,8 @@ files! {
     "viewport.js" => "text/javascript; charset=utf-8",
     "api.js" => "text/javascript; charset=utf-8",
     "settings.js" => "text/javascript; charset=utf-8",
+    "names.js" => "text/javascript; charset=utf-8",
+    "overlay.js" => "text/javascript; charset=utf-8",
     "style.css" => "text/css; charset=utf-8",
     "vendor/three/three.module.js" => "text/javascript; charset=utf-8",
     "vendor/three/three.core.js" => "text/javascript; charset=utf-8",

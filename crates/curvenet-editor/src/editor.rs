@@ -12,6 +12,9 @@ use std::path::{Path, PathBuf};
 use std::rc::Rc;
 use std::time::SystemTime;
 
+/// How many joints the bind panel's search lists at most ([`Editor::joints`]).
+pub const MAX_JOINT_MATCHES: usize = 50;
+
 /// What a file was when the session read it, to notice another writer before saving over it.
 #[derive(Clone, Debug, PartialEq)]
 struct Fingerprint {
@@ -109,7 +112,7 @@ impl Editor {
         anim_layer: Option<&Path>,
     ) -> Result<Editor, ApiError> {
         let session = open_session(stage, layer, anim_layer, &[])?;
-        let view = View::open(stage, &session.pending_layers()?)?;
+        let view = View::open(session.edit_stage(), &session.pending_layers()?)?;
         let text = snapshot(&session)?;
         let mut editor = Editor {
             stage: stage.to_path_buf(),
@@ -128,14 +131,17 @@ impl Editor {
         Ok(editor)
     }
 
-    /// Fingerprints the edit layer, the animation layer and the stage's root layer (which a
-    /// save may sublayer into).
+    /// Fingerprints the edit layer, the animation layer, the stage's root layer and the stage
+    /// file a save may write instead of it (absent until then, and it must stay so).
     fn watch(&mut self) {
         let layer = self.session.layer_path().to_path_buf();
         let anim = self.session.anim_layer_path().map(Path::to_path_buf);
+        let edit_stage = self.session.edit_stage();
+        let stage_file = (edit_stage != self.stage).then(|| edit_stage.to_path_buf());
         self.watched = [layer, self.stage.clone()]
             .into_iter()
             .chain(anim)
+            .chain(stage_file)
             .map(|p| {
                 let f = fingerprint(&p);
                 (p, f)
@@ -163,6 +169,10 @@ impl Editor {
             // As the user would type it: relative to where the editor runs, when under it.
             "layerShown": shown(self.layer_path()),
             "animLayer": self.session.anim_layer_path().map(|p| p.display().to_string()),
+            // The stage that shows the edits: the stage opened, or the stage file a save writes
+            // beside the layer when the stage's root is an asset that is never rewritten.
+            "editStage": self.session.edit_stage().display().to_string(),
+            "editStageShown": shown(self.session.edit_stage()),
             "dirty": self.dirty(),
             "canUndo": self.cursor > 0,
             "canRedo": self.cursor < self.ops.len(),
@@ -178,7 +188,7 @@ impl Editor {
     /// pending state that does not even read keeps the old view, with the reason as its error.
     fn refresh(&mut self) -> Result<(), ApiError> {
         let pending = self.session.pending_layers()?;
-        match View::open(&self.stage, &pending) {
+        match View::open(self.session.edit_stage(), &pending) {
             Ok(v) => self.view = v,
             Err(e) => self.view.fail(e.to_string()),
         }
@@ -210,6 +220,39 @@ impl Editor {
         Ok(json!({ "knots": knots, "radii": radii }))
     }
 
+    /// Where a new curvenet on `mesh` goes and its rest pose, as the create panel proposes them
+    /// (`Session::new_curvenet`): a free name under the mesh's SkelRoot, `preceding` on a
+    /// skinned mesh.
+    pub fn new_curvenet(&self, mesh: &str) -> Result<Value, ApiError> {
+        let proposal = self
+            .session
+            .new_curvenet(mesh)
+            .map_err(|e| ApiError::new(422, e))?;
+        Ok(proposal.to_json())
+    }
+
+    /// The bind panel's joint search over `curvenet`'s joints: `matches`, the full paths a
+    /// search for `query` finds, best first (`Session::search_joints`; the first
+    /// [`MAX_JOINT_MATCHES`], of `count`), and what binding `query` would bind — `resolved`, the
+    /// full path, or `error`, the reason it would be refused (an ambiguous suffix lists its
+    /// candidates) — as `curvenet_author::resolve_joint` reads it for every face.
+    pub fn joints(&self, curvenet: &str, query: &str) -> Result<Value, ApiError> {
+        let found = self
+            .session
+            .search_joints(curvenet, query)
+            .map_err(|e| ApiError::new(422, e))?;
+        // An empty query is no name yet: nothing to resolve.
+        let resolved = (!query.trim().is_empty()).then_some(found.resolved);
+        Ok(json!({
+            "curvenet": curvenet,
+            "query": query,
+            "matches": found.matches.iter().take(MAX_JOINT_MATCHES).collect::<Vec<_>>(),
+            "count": found.matches.len(),
+            "resolved": resolved.as_ref().and_then(|r| r.as_ref().ok()),
+            "error": resolved.and_then(Result::err).map(|e| e.to_string()),
+        }))
+    }
+
     /// The profile deformer's frames of `curvenet` at `time` ([`View::profile_frames`]).
     pub fn profile_frames(&mut self, curvenet: &str, time: f64) -> Result<Value, ApiError> {
         if !time.is_finite() {
@@ -226,6 +269,15 @@ impl Editor {
             };
             ApiError::new(404, format!("{curvenet}: {why}"))
         })
+    }
+
+    /// The region inside `curvenet`'s profile reach on its mesh, for a reach of `distance` (the
+    /// settings panel's text; `None`: the curvenet's own) on the pending state
+    /// ([`View::reach`]); 422 with the reason when there is none to show.
+    pub fn reach(&mut self, curvenet: &str, distance: Option<&str>) -> Result<Value, ApiError> {
+        self.view
+            .reach(curvenet, distance)?
+            .map_err(|e| ApiError::new(422, e))
     }
 
     pub fn frame(&mut self, time: f64, pose: Pose) -> Result<Rc<Vec<u8>>, ApiError> {
@@ -317,7 +369,7 @@ impl Editor {
     /// `curvenet check` on the stage as saving would leave it.
     pub fn check(&self) -> Result<Value, ApiError> {
         let pending = self.session.pending_layers()?;
-        let report = curvenet_check::check_with_overrides(&self.stage, &pending)?;
+        let report = curvenet_check::check_with_overrides(self.session.edit_stage(), &pending)?;
         Ok(json!({"report": report, "lines": report.lines(), "pendingEdits": self.dirty()}))
     }
 
@@ -344,7 +396,20 @@ impl Editor {
         self.session
             .rebase(&self.saved.rig, self.saved.anim.as_deref());
         self.watch();
-        Ok(json!({"written": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>()}))
+        let names: Vec<String> = written.iter().map(|p| shown(p)).collect();
+        let mut message = format!("saved {}", names.join(", "));
+        let edit_stage = self.session.edit_stage();
+        if edit_stage != self.stage && written.iter().any(|p| p == edit_stage) {
+            message += &format!(
+                "; open {} to see {} with the edits (it is not rewritten)",
+                shown(edit_stage),
+                shown(&self.stage)
+            );
+        }
+        Ok(json!({
+            "written": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+            "message": message,
+        }))
     }
 }
 
@@ -365,7 +430,9 @@ impl Editor {
     }
 
     /// The files a save may write, as the editor first read them: the edited layers' texts at
-    /// open, and the stage's root layer (a save may sublayer a new layer into it).
+    /// open, and the root layer a save may sublayer a new layer into when it is a text layer on
+    /// disk (a stage file the save writes new is not there yet; a package or binary crate root
+    /// is never written).
     fn files_as_opened(&self) -> Result<Vec<(PathBuf, String)>, ApiError> {
         let first = &self.texts[0];
         let mut files = vec![(self.session.layer_path().to_path_buf(), first.rig.clone())];
@@ -377,9 +444,11 @@ impl Editor {
                 .ok()
                 .is_some_and(|a| std::fs::canonicalize(b).is_ok_and(|b| a == b))
         };
-        if !files.iter().any(|(p, _)| same(p, &self.stage)) {
-            let root = curvenet_usd::rig::RigLayer::open_or_create(&self.stage)?.to_text()?;
-            files.push((self.stage.clone(), root));
+        let root = self.session.edit_stage();
+        let text_root = root.exists() && curvenet_session::stage_file::rewritable_root(root);
+        if text_root && !files.iter().any(|(p, _)| same(p, root)) {
+            let text = curvenet_usd::rig::RigLayer::open_or_create(root)?.to_text()?;
+            files.push((root.to_path_buf(), text));
         }
         Ok(files)
     }

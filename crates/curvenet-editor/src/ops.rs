@@ -76,6 +76,13 @@ pub enum Op {
         knots: Vec<u32>,
         joints: Vec<JointWeight>,
     },
+    /// Binds knots by the skin under them (`curvenet bind --from-skin`); every knot when
+    /// `knots` is empty or absent.
+    BindSkin {
+        curvenet: String,
+        #[serde(default)]
+        knots: Vec<u32>,
+    },
     Unbind {
         curvenet: String,
         knots: Vec<u32>,
@@ -160,6 +167,7 @@ impl Op {
             | Op::Slide { curvenet, .. }
             | Op::Mirror { curvenet, .. }
             | Op::Bind { curvenet, .. }
+            | Op::BindSkin { curvenet, .. }
             | Op::Unbind { curvenet, .. }
             | Op::Set { curvenet, .. }
             | Op::Adjust { curvenet, .. }
@@ -325,6 +333,10 @@ impl Op {
                 curvenet,
                 knots: knots.clone(),
                 joints: joints.iter().map(|j| (j.joint.clone(), j.weight)).collect(),
+            },
+            Op::BindSkin { knots, .. } => session::Op::BindSkin {
+                curvenet,
+                knots: knots.clone(),
             },
             Op::Unbind { knots, joints, .. } => session::Op::Unbind {
                 curvenet,

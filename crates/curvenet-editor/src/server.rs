@@ -310,6 +310,30 @@ impl Server {
                 Some(net) => ok(ed.merge_radii(&percent_decoded(net))?),
                 None => Err(ApiError::new(400, "merge-radii needs ?curvenet=PATH")),
             },
+            (Method::Get, "/api/reach") => match query(url, "curvenet") {
+                Some(net) => {
+                    // An empty distance is none: the curvenet's own setting.
+                    let distance = query(url, "distance")
+                        .map(percent_decoded)
+                        .filter(|d| !d.trim().is_empty());
+                    ok(ed.reach(&percent_decoded(net), distance.as_deref())?)
+                }
+                None => Err(ApiError::new(
+                    400,
+                    "reach needs ?curvenet=PATH (and optionally &distance=D: 0 derives, inf is no limit)",
+                )),
+            },
+            (Method::Get, "/api/joints") => match query(url, "curvenet") {
+                Some(net) => {
+                    let q = query(url, "q").map(percent_decoded).unwrap_or_default();
+                    ok(ed.joints(&percent_decoded(net), &q)?)
+                }
+                None => Err(ApiError::new(400, "joints needs ?curvenet=PATH&q=NAME")),
+            },
+            (Method::Get, "/api/new-curvenet") => match query(url, "mesh") {
+                Some(mesh) => ok(ed.new_curvenet(&percent_decoded(mesh))?),
+                None => Err(ApiError::new(400, "new-curvenet needs ?mesh=PATH")),
+            },
             (Method::Get, "/api/layer") => Ok(reply(
                 200,
                 "text/plain; charset=utf-8",
@@ -341,6 +365,10 @@ impl Server {
                 | "/api/status"
                 | "/api/frame"
                 | "/api/profile-frames"
+                | "/api/merge-radii"
+                | "/api/reach"
+                | "/api/joints"
+                | "/api/new-curvenet"
                 | "/api/layer"
                 | "/api/diff"
                 | "/api/check"

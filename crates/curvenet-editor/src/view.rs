@@ -15,7 +15,8 @@
 //! are at rest).
 
 use curvenet_eval::{Deformed, EvalError, Evaluator};
-use curvenet_model::{AnimMap, Param, Scene};
+use curvenet_model::{AnimMap, DeformerMethod, Param, ParamValue, Scene};
+use curvenet_profile::deformer::{Reach, ReachField};
 use curvenet_usd::{settings, tokens, StageReader, UsdError};
 use glam::{DMat4, Vec3};
 use serde_json::{json, Value};
@@ -443,6 +444,103 @@ impl View {
     }
 }
 
+impl View {
+    /// The region inside the reach of profile curvenet `path` (`GET /api/reach`): the vertices
+    /// of its mesh (at rest, as the deformer binds them) within the reach of its curves, for a
+    /// `curvenet:profile:dropoffDistance` of `distance` as the settings panel's text spells it
+    /// (`0` derives the reach, `inf` lifts it) or, when `None`, the curvenet's own. Computed as
+    /// the deformer does ([`ReachField`], the curvenet's drawn points carried into the mesh's
+    /// space at the stage's start), so what is outside is exactly what a bind pins. The inner
+    /// `Err` is the one-line reason there is no region to show (no such profile curvenet, no
+    /// mesh, a value a reader would refuse).
+    pub fn reach(
+        &mut self,
+        path: &str,
+        distance: Option<&str>,
+    ) -> Result<Result<Value, String>, UsdError> {
+        let property = tokens::PROFILE_DROPOFF_DISTANCE;
+        let scene = self.scene();
+        let Some(c) = scene.curvenets.iter().position(|c| c.path == path) else {
+            return Ok(Err(format!("{path}: not a curvenet of the stage")));
+        };
+        let net = &scene.curvenets[c];
+        if net.curvenet.deformer != DeformerMethod::Profile {
+            return Ok(Err(format!(
+                "{path}: its deformer is not the profile deformer, whose reach {property} is"
+            )));
+        }
+        let Some(m) =
+            (net.surface.as_ref()).and_then(|s| scene.meshes.iter().position(|m| &m.path == s))
+        else {
+            return Ok(Err(format!("{path}: names no mesh the stage defines")));
+        };
+        // The value as `set` would store it (an f32), and refused as a reader refuses it.
+        let mut in_mesh = net.curvenet.clone();
+        if let Some(text) = distance {
+            match settings::parse_text(Param::ProfileDropoffDistance, text) {
+                Ok(ParamValue::Float(d)) => in_mesh.profile.dropoff_distance = d,
+                Ok(_) => return Ok(Err(format!("{property}: {text}: expected a distance"))),
+                Err(e) => return Ok(Err(format!("{property}: {e}"))),
+            }
+        }
+        if let Err(e) = in_mesh.validate_as(DeformerMethod::Profile) {
+            return Ok(Err(format!("{property} {}", e.message)));
+        }
+        let dropoff = f64::from(in_mesh.profile.dropoff_distance);
+        let mesh_path = scene.meshes[m].path.clone();
+        let t = scene.time.start;
+        let to_mesh = self.reader().local_to_world(&mesh_path, t)?.inverse()
+            * self.reader().local_to_world(path, t)?;
+        for p in &mut in_mesh.points {
+            *p = to_mesh.transform_point3(p.as_dvec3()).as_vec3();
+        }
+        let mesh = &self.scene().meshes[m].mesh;
+        let n = mesh.points.len() as u32;
+        let reach = Reach::from_dropoff(dropoff);
+        let edge = f64::from(mesh.mean_edge_length());
+        let (inside, radius) = match ReachField::new(&in_mesh, reach, edge, 1.0) {
+            Some(field) => (
+                complement_runs(&field.beyond(&mesh.points), n),
+                Some(field.max_radius()),
+            ),
+            // No limit: all of it (the parts the curves touch follow them; the rest keeps its
+            // place whatever the reach).
+            None if reach == Reach::Unlimited => (vec![0, n], None),
+            // No spline to reach from: nothing.
+            None => (Vec::new(), None),
+        };
+        let count: u32 = inside.chunks(2).map(|r| r[1]).sum();
+        Ok(Ok(json!({
+            "curvenet": path,
+            "mesh": mesh_path,
+            "distance": settings::to_json(&ParamValue::Float(in_mesh.profile.dropoff_distance)),
+            "reach": match reach {
+                Reach::Auto => "derived",
+                Reach::Distance(_) => "distance",
+                Reach::Unlimited => "unlimited",
+            },
+            "radius": radius,
+            "points": n,
+            "count": count,
+            "inside": inside,
+        })))
+    }
+}
+
+/// The vertices of `0..n` not in `beyond` (ascending), as runs: `[start, length, start,
+/// length, ...]`.
+fn complement_runs(beyond: &[u32], n: u32) -> Vec<u32> {
+    let mut runs = Vec::new();
+    let mut at = 0;
+    for &v in beyond.iter().chain(std::iter::once(&n)) {
+        if v > at {
+            runs.extend([at, v - at]);
+        }
+        at = at.max(v.saturating_add(1));
+    }
+    runs
+}
+
 fn net_json(
     path: &str,
     mesh: Option<&str>,
@@ -481,4 +579,18 @@ pub fn encode(header: &Value, data: &[f32]) -> Vec<u8> {
     }
     out.extend(data.iter().flat_map(|f| f.to_le_bytes()));
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::complement_runs;
+
+    #[test]
+    fn the_vertices_not_beyond_the_reach_are_runs() {
+        assert_eq!(complement_runs(&[], 5), vec![0, 5]);
+        assert_eq!(complement_runs(&[0, 1, 2, 3, 4], 5), Vec::<u32>::new());
+        assert_eq!(complement_runs(&[0, 3, 4, 7], 9), vec![1, 2, 5, 2, 8, 1]);
+        assert_eq!(complement_runs(&[8], 9), vec![0, 8]);
+        assert_eq!(complement_runs(&[], 0), Vec::<u32>::new());
+    }
 }

@@ -631,7 +631,7 @@ fn a_refused_setting_returns_its_message_and_changes_nothing() {
             json!({"curvenet:deformer": "wire", "curvenet:wire:dropoffDistance": 0}),
             "/Arm/ElbowNet.curvenet:wire:dropoffDistance: is 0: the drop-off distance must be greater than 0",
         ),
-        (json!({"curvenet:profile:dropoffDistance": -1}), "must be at least 0"),
+        (json!({"curvenet:profile:dropoffDistance": -1}), "must be a distance of at least 0"),
         (json!({}), "at least one"),
     ] {
         let (code, r) = s.post("/api/op", &set(values.clone()));

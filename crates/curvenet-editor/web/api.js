@@ -26,6 +26,14 @@ export const api = {
   diff: () => call('GET', '/api/diff'),
   check: () => call('GET', '/api/check'),
   mergeRadii: (net) => call('GET', `/api/merge-radii?curvenet=${encodeURIComponent(net)}`),
+  // The bind panel's joint search: matches, and what binding `q` would take (`resolved` or `error`).
+  joints: (net, q) => call('GET', `/api/joints?curvenet=${encodeURIComponent(net)}&q=${encodeURIComponent(q)}`),
+  // What the create panel proposes for a curvenet on `mesh`: `path`, `restPose`.
+  newCurvenet: (mesh) => call('GET', `/api/new-curvenet?mesh=${encodeURIComponent(mesh)}`),
+  // The region inside `net`'s profile reach for a dropoffDistance typed as `distance` (omitted
+  // or empty: the curvenet's own): `mesh`, `reach`, `radius`, `count` of `points`, `inside` runs.
+  reach: (net, distance) => call('GET', `/api/reach?curvenet=${encodeURIComponent(net)}`
+    + (distance === undefined || distance === null || String(distance).trim() === '' ? '' : `&distance=${encodeURIComponent(distance)}`)),
   profileFrames: (t, net) => call('GET', `/api/profile-frames?t=${t}&curvenet=${encodeURIComponent(net)}`),
 };
 

@@ -6,6 +6,10 @@ import { renderSettings } from './settings.js';
 
 const $ = (id) => document.getElementById(id);
 const view = new Viewport($('viewport'));
+// The joint search and the create panel's proposal (names.js), loaded with the second wave of
+// modules below; until then Bind sends the name as typed and nothing is proposed.
+let jointSearch = { resolve: async () => $('joint').value };
+let proposal = { propose: async () => null };
 const state = {
   scene: null, status: null, time: 0, shownTime: null, frames: new Map(), skinFrames: new Map(), hidden: new Set(),
   mergeRadii: new Map(),
@@ -46,6 +50,7 @@ function showMeshes() {
   else if (pose() === 'skinning' && skin) view.setFrame(skin);
   else if (frame) view.setFrame(frame);
   view.setGhost(!drawPose() && pose() === 'both' ? skin : null);
+  overlay.update();
 }
 
 function visibleNets() { return nets().filter((n) => !state.hidden.has(n.path)); }
@@ -102,6 +107,17 @@ const animatorHooks = {
   status: () => state.status,
 };
 
+// The touched-points overlay and the reach region (overlay.js), loaded with the animator.
+let overlay = { update() {}, wantsSkinning: () => false, touched: () => null, colors: () => null, reachRegion: () => null };
+const overlayHooks = {
+  frame: () => state.frames.get(state.shownTime),
+  skin: () => state.skinFrames.get(state.shownTime),
+  meshes: () => state.scene?.meshes ?? [],
+  active: () => state.active,
+  reshow: () => showTime(state.time),
+  settings: $('settings'),
+};
+
 async function loadScene(first = false) {
   const scene = await api.scene(first);
   if (!first) scene.meshes = state.scene.meshes;
@@ -113,7 +129,7 @@ async function loadScene(first = false) {
     t.min = scene.time.start; t.max = scene.time.end; t.value = scene.time.start;
     state.time = scene.time.start;
     $('new-mesh').innerHTML = scene.meshes.map((m) => `<option>${m.path}</option>`).join('');
-    $('joints').innerHTML = scene.skeletons.flatMap((s) => s.joints).map((j) => `<option value="${j}">`).join('');
+    proposal.propose();
   }
   if (!nets().some((n) => n.path === state.active)) state.active = nets()[0]?.path ?? null;
   $('net').innerHTML = nets().map((n) => `<option ${n.path === state.active ? 'selected' : ''}>${n.path}</option>`).join('');
@@ -157,7 +173,7 @@ async function showTime(t) {
     frame = await fetchFrame(t);
     state.frames.set(t, frame);
   }
-  if (pose() !== 'deformed' && !state.skinFrames.has(t)) state.skinFrames.set(t, await fetchFrame(t, 'skinning'));
+  if ((pose() !== 'deformed' || overlay.wantsSkinning()) && !state.skinFrames.has(t)) state.skinFrames.set(t, await fetchFrame(t, 'skinning'));
   if (state.time !== t) return; // a later scrub won
   state.shownTime = t;
   showMeshes();
@@ -358,12 +374,18 @@ $('delete-spline').onclick = () => {
   op({ op: 'delete-spline', splines: [state.spline.index] });
 };
 $('unbind').onclick = () => op({ op: 'unbind', knots: selectedKnots() });
-$('bind').onclick = () => op({ op: 'bind', knots: selectedKnots(), joints: [{ joint: $('joint').value, weight: Number($('weight').value) }] });
+$('bind-skin').onclick = () => op({ op: 'bind-skin', knots: selectedKnots() });
+// The typed name goes out as the full path it resolves to; the answer names the joints bound.
+$('bind').onclick = async () => {
+  const joint = await jointSearch.resolve();
+  const r = await op({ op: 'bind', knots: selectedKnots(), joints: [{ joint, weight: Number($('weight').value) }] });
+  if (r?.result?.joints) message(`bound to ${r.result.joints.map(([j]) => j).join(', ')}`, true);
+};
 $('create').onclick = () => {
   const body = { op: 'create', curvenet: $('new-path').value, mesh: $('new-mesh').value, basis: $('new-basis').value };
   if ($('new-deformer').value) body.deformer = $('new-deformer').value;
   if ($('new-rest-pose').value) body.restPose = $('new-rest-pose').value;
-  run(api.op(body), () => { state.active = body.curvenet; loadScene(); });
+  run(api.op(body), () => { state.active = body.curvenet; loadScene(); proposal.propose(); });
 };
 $('net').onchange = () => { state.active = $('net').value; state.drawFrom = null; showNetPanels(); redrawNets(); };
 $('mirror').onclick = () => {
@@ -379,7 +401,7 @@ $('mirror').onclick = () => {
 document.querySelectorAll('input[name="pose"]').forEach((r) => { r.onchange = () => showTime(state.time); });
 $('undo').onclick = () => run(api.undo());
 $('redo').onclick = () => run(api.redo());
-$('save').onclick = () => run(api.save(), () => { refreshCheck(); message('saved', true); });
+$('save').onclick = () => run(api.save(), (r) => { refreshCheck(); message(r.saved?.message ?? 'saved', true); });
 $('refresh-diff').onclick = refreshDiff;
 $('refresh-check').onclick = refreshCheck;
 $('show-joints').onchange = () => { view.joints.visible = $('show-joints').checked; view.render(); };
@@ -445,6 +467,11 @@ window.curvenetTest = {
   // The merge spheres the draw tool shows: knot and world radius each.
   mergeSpheres: () => view.mergeSpheres.map((m) => ({ index: m.index, radius: m.radius, world: m.world.toArray() })),
   // Line segments the profile frames overlay draws.
+  // The touched-points overlay: per mesh, the displacement of each point from skinning alone
+  // (mesh units) and the threshold; the colours set on a mesh; the reach region shown.
+  touched: () => overlay.touched(),
+  meshColors: (path) => overlay.colors(path),
+  reach: () => overlay.reachRegion(),
   frameLines: () => view.frames.children.reduce((n, l) => n + l.geometry.attributes.position.count / 2, 0),
 };
 
@@ -453,6 +480,10 @@ window.curvenetTest = {
     // A second wave of modules, on connections the first wave opened: tiny_http (the server)
     // can leave one of many connections opened at once waiting for seconds.
     animator = (await import('./animate.js')).createAnimator(view, animatorHooks);
+    overlay = (await import('./overlay.js')).createOverlay(view, overlayHooks);
+    const names = await import('./names.js');
+    jointSearch = names.createJointSearch(() => state.active);
+    proposal = names.createProposal();
     await loadScene(true);
     await showTime(state.time);
     refreshDiff();

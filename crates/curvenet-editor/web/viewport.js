@@ -129,6 +129,34 @@ export class Viewport {
     }
   }
 
+  // Per-vertex colours of one mesh (flat linear rgb, one triple per point), or null for the
+  // mesh's own colour. The material's colour turns white while they show, so a vertex of the
+  // mesh's colour looks as the plain mesh does.
+  setVertexColors(path, colors) {
+    const mesh = this.meshes.get(path);
+    if (!mesh) return;
+    const g = mesh.geometry, m = mesh.material;
+    if (!colors) {
+      if (g.getAttribute('color')) g.deleteAttribute('color');
+      if (m.vertexColors) { m.vertexColors = false; m.color.set(MESH_COLOR); m.needsUpdate = true; }
+      return;
+    }
+    let a = g.getAttribute('color');
+    if (!a || a.array.length !== colors.length) {
+      a = new THREE.BufferAttribute(new Float32Array(colors.length), 3);
+      g.setAttribute('color', a);
+    }
+    a.array.set(colors);
+    a.needsUpdate = true;
+    if (!m.vertexColors) { m.vertexColors = true; m.color.set(0xffffff); m.needsUpdate = true; }
+  }
+
+  // The colours `setVertexColors` set on a mesh (a flat array), or null.
+  vertexColors(path) {
+    const a = this.meshes.get(path)?.geometry.getAttribute('color');
+    return a ? Array.from(a.array) : null;
+  }
+
   // Points (local space) and transform of each mesh at one frame; `rest` (the scene's meshes)
   // instead shows the pose curvenets are drawn in.
   setFrame(frame, rest = null) {

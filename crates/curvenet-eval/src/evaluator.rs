@@ -388,7 +388,7 @@ impl Evaluator {
                     }
                 }
                 Deformed::Mesh(m) => {
-                    let (points, normals) = self.deform_mesh(m, &mut poses, &nets, time)?;
+                    let (points, normals) = self.deform_mesh(m, &mut poses, &nets, time, None)?;
                     prims.push((d, points, normals));
                 }
                 Deformed::PointBased(i) => {
@@ -427,12 +427,15 @@ impl Evaluator {
         Ok(points)
     }
 
+    /// Mesh `m` at `time`: skinned, then deformed by its curvenets. With `trace`, each
+    /// curvenet's input (scene index, the points it comes in on) is pushed there first.
     fn deform_mesh(
         &mut self,
         m: usize,
         poses: &mut [Option<SkelPose>],
         nets: &[Option<PosedNet>],
         time: f64,
+        mut trace: Option<&mut Vec<(usize, Vec<Vec3>)>>,
     ) -> Result<(Vec<Vec3>, Option<Vec<Vec3>>), EvalError> {
         let path = self.scene.meshes[m].path.clone();
         let to_world = self.reader.local_to_world(&path, time)?;
@@ -481,6 +484,9 @@ impl Evaluator {
                     .map(|q| xf.transform_point3(q.as_dvec3()).as_vec3())
                     .collect()
             };
+            if let Some(t) = trace.as_deref_mut() {
+                t.push((c, points.clone()));
+            }
             let prim = &self.scene.curvenets[c];
             bound
                 .apply(

@@ -22,7 +22,7 @@ mod rig_options;
 
 pub use curvenet_usd::UsdError;
 pub use error::EvalError;
-pub use evaluator::inspect::{SegmentAxes, SideAxes};
+pub use evaluator::inspect::{CurvenetEffect, SegmentAxes, SideAxes};
 pub use evaluator::knot_frame::{rotate_xyz, rotate_xyz_degrees, KnotFrame};
 pub use evaluator::{default_frames, Deformed, Evaluator, Frame, Moved};
 pub use rig_options::profile_options;

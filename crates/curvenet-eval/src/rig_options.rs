@@ -4,9 +4,9 @@
 
 use curvenet_geom::Scheme;
 use curvenet_model::{Curvenet, MeshPrim};
-use curvenet_profile::deformer::DeformerOptions;
+use curvenet_profile::deformer::{DeformerOptions, Reach};
 
-/// The options a rig asks for: the curvenet's reach; its `surfaceTolerance`, where authored and
+/// The options a rig asks for: the curvenet's reach (`dropoffDistance`: 0 derives it, inf lifts it); its `surfaceTolerance`, where authored and
 /// looser than the samples' default (1 % of the diagonal); and — on a mesh whose scheme
 /// subdivides — room for samples to stand off the cage. A curvenet drawn on the limit surface a
 /// renderer shows lies inside a coarse cage by up to about an edge length; the cut binds to the
@@ -14,7 +14,7 @@ use curvenet_profile::deformer::DeformerOptions;
 /// what is a correct rig.
 pub fn profile_options(mesh: &MeshPrim, curvenet: &Curvenet) -> DeformerOptions {
     let mut options = DeformerOptions {
-        reach: f64::from(curvenet.profile.dropoff_distance),
+        reach: Reach::from_dropoff(f64::from(curvenet.profile.dropoff_distance)),
         ..DeformerOptions::default()
     };
     let tolerance = f64::from(curvenet.surface_tolerance);

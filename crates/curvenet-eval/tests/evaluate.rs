@@ -276,3 +276,54 @@ fn a_bake_stopped_by_its_progress_callback_writes_nothing() {
     assert!(e.to_string().contains("after 3 of 48 frames"), "{e}");
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
 }
+
+/// A ring drawn with the editor around CesiumMan's left knee (the ray-cast stroke ends of
+/// tests/conformance/test_rigging.py): the surface folds sharply there, and tracing one of its
+/// segments lost its way at a vertex (the chord left the cursor's edge into none of its faces in
+/// their planes) until the walk learnt to go through that vertex. It binds, and every frame is
+/// finite.
+#[test]
+fn a_ring_at_cesium_mans_knee_binds() {
+    let dir = tempfile::tempdir().unwrap();
+    let shot = dir.path().join("shot.usda");
+    let root = "/CesiumMan/Geom/Z_UP/Armature/Skeleton_torso_joint_1_3";
+    std::fs::write(
+        &shot,
+        format!(
+            r#"#usda 1.0
+(
+    subLayers = [@{asset}@]
+)
+
+over "CesiumMan" {{ over "Geom" {{ over "Z_UP" {{ over "Armature" {{ over "Skeleton_torso_joint_1_3"
+{{
+    def Curvenet "Knee"
+    {{
+        point3f[] points = [
+            (0.05420425, 0.03524197, 0.3516126), (0.01527769, 0.05345893, 0.3539055),
+            (0.03989914, 0.0342962, 0.3521519), (0.0194095, 0.0399171, 0.3515885),
+            (0.01334258, 0.0984623, 0.3549036), (0.01106358, 0.06787409, 0.3539754),
+            (0.004448074, 0.08641872, 0.3537202), (0.04785848, 0.1198084, 0.3536224),
+            (0.02146213, 0.1092621, 0.3541161), (0.03433598, 0.1193965, 0.3540164),
+            (0.07807983, 0.1151819, 0.3520331), (0.05804325, 0.1201154, 0.35306),
+            (0.06928244, 0.120344, 0.3523477), (0.09752154, 0.09796236, 0.3507251),
+            (0.08553167, 0.1107887, 0.3514827), (0.09322371, 0.1054885, 0.3508643),
+            (0.1041306, 0.07137325, 0.3498647), (0.102003, 0.09002034, 0.3501507),
+            (0.104434, 0.08050539, 0.3498341), (0.0889937, 0.04353429, 0.3500561),
+            (0.1037014, 0.06083551, 0.3492763), (0.09669361, 0.05075058, 0.3495967),
+            (0.0802362, 0.03543061, 0.3498995), (0.06609481, 0.03603499, 0.3510014)
+        ]
+        int[] curvenet:splineIndices = [0, 2, 3, 1, 1, 5, 6, 4, 4, 8, 9, 7, 7, 11, 12, 10, 10, 14, 15, 13, 13, 17, 18, 16, 16, 20, 21, 19, 19, 22, 23, 0]
+        rel curvenet:surface = <{root}/Cesium_Man_2>
+    }}
+}} }} }} }} }}
+"#,
+            asset = asset("CesiumMan.usdz").display()
+        ),
+    )
+    .unwrap();
+    let mut eval = Evaluator::open(&shot).unwrap_or_else(|e| panic!("{e}"));
+    for t in [1.0, 24.0, 48.0] {
+        assert!(mesh_points(&mut eval, t).iter().all(|p| p.is_finite()));
+    }
+}

@@ -51,7 +51,8 @@ pub enum RestPose {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[serde(rename_all = "camelCase")]
 pub struct ProfileParams {
-    /// How far the deformation reaches from the curves, in the mesh's units; 0 is no limit.
+    /// How far the deformation reaches from the curves, in the mesh's units; 0 derives it from
+    /// the curvenet, infinity is no limit (`curvenet_profile::deformer::Reach`).
     pub dropoff_distance: f32,
 }
 

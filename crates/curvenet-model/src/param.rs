@@ -180,11 +180,14 @@ impl Curvenet {
 
     fn validate_profile(&self) -> Result<(), ParamError> {
         let param = Param::ProfileDropoffDistance;
-        let d = finite(param, None, self.profile.dropoff_distance)?;
-        if d < 0.0 {
+        let d = self.profile.dropoff_distance;
+        // Infinity is a reach ("no limit"); NaN and negative distances are not.
+        if d.is_nan() || d < 0.0 {
             return Err(ParamError::new(
                 param,
-                format!("is {d}; it must be at least 0 (0: no limit)"),
+                format!(
+                    "is {d}; it must be a distance of at least 0 (0: derived from the curvenet, inf: no limit)"
+                ),
             ));
         }
         Ok(())
@@ -265,7 +268,17 @@ mod tests {
         c.profile.dropoff_distance = -1.0;
         let e = c.validate().unwrap_err();
         assert_eq!(e.param, Param::ProfileDropoffDistance);
-        assert_eq!(e.message, "is -1; it must be at least 0 (0: no limit)");
+        assert_eq!(
+            e.message,
+            "is -1; it must be a distance of at least 0 (0: derived from the curvenet, inf: no limit)"
+        );
+        c.profile.dropoff_distance = f32::NAN;
+        assert_eq!(
+            c.validate().unwrap_err().param,
+            Param::ProfileDropoffDistance
+        );
+        c.profile.dropoff_distance = f32::INFINITY;
+        assert_eq!(c.validate(), Ok(()), "inf: no limit");
 
         // A wire bound by hand checks the wire's settings, whatever the curvenet names.
         let mut c = Curvenet::new(Basis::Bezier);

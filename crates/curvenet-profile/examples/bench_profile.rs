@@ -13,7 +13,7 @@
 
 use curvenet_geom::mesh::PolyMesh;
 use curvenet_model::{Basis, Curvenet};
-use curvenet_profile::deformer::{DeformerOptions, ProfileDeformer};
+use curvenet_profile::deformer::{DeformerOptions, ProfileDeformer, Reach};
 use curvenet_testkit::Tube;
 use glam::{DQuat, DVec3, Vec3};
 use std::error::Error;
@@ -141,7 +141,7 @@ fn run_size(name: &str, around: usize, rings: usize) -> Result<(), Box<dyn Error
     let mesh = cylinder(around, rings);
     let cn = lattice(&HEIGHTS, 6);
     let t = Instant::now();
-    let deformer = ProfileDeformer::bind(&mesh, &cn, &DeformerOptions::default())?;
+    let deformer = ProfileDeformer::bind(&mesh, &cn, &whole_mesh())?;
     let bind = t.elapsed();
     let r = deformer.bind_report();
     let mut out = vec![Vec3::ZERO; deformer.num_vertices()];
@@ -163,7 +163,7 @@ fn run_size(name: &str, around: usize, rings: usize) -> Result<(), Box<dyn Error
                 threads: 2,
                 ..Default::default()
             },
-            ..DeformerOptions::default()
+            ..whole_mesh()
         },
     )?;
     let mut solve_two = Duration::ZERO;
@@ -224,7 +224,7 @@ fn run_twist() -> Result<(), Box<dyn Error>> {
         ("rings", lattice(&HEIGHTS, 0)),
         ("lattice", lattice(&HEIGHTS, 6)),
     ] {
-        let d = ProfileDeformer::bind(&mesh, &cn, &DeformerOptions::default())?;
+        let d = ProfileDeformer::bind(&mesh, &cn, &whole_mesh())?;
         let mut out = vec![Vec3::ZERO; mesh.points.len()];
         let mut line = format!(
             "twist, {what} curvenet ({} samples):",
@@ -254,7 +254,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             let d = ProfileDeformer::bind(
                 &cylinder(around, rings),
                 &lattice(&HEIGHTS, 6),
-                &DeformerOptions::default(),
+                &whole_mesh(),
             )?;
             println!("{:?}", d.bind_report());
             return Ok(());
@@ -275,4 +275,13 @@ fn main() -> Result<(), Box<dyn Error>> {
         }
     }
     run_twist()
+}
+
+/// The benchmark measures the solve over the whole mesh (the paper's unlimited reach), so its
+/// figures compare across versions; a derived reach pins what lies beyond it and solves less.
+fn whole_mesh() -> DeformerOptions {
+    DeformerOptions {
+        reach: Reach::Unlimited,
+        ..DeformerOptions::default()
+    }
 }

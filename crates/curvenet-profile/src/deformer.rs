@@ -53,6 +53,7 @@ use curvenet_geom::mesh::PolyMesh;
 use curvenet_geom::surface::{Surface, SurfaceError};
 use curvenet_model::{Curvenet, RestPose as RestMode};
 use glam::{DMat3, DVec3, Vec3};
+pub use reach::{Reach, ReachField};
 use std::borrow::Cow;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -63,7 +64,7 @@ use weld::Weld;
 pub(crate) mod fixtures;
 #[cfg(test)]
 mod layer_tests;
-mod reach;
+pub mod reach;
 #[cfg(test)]
 mod tests;
 pub mod warp;
@@ -136,11 +137,10 @@ impl ProfileError {
 pub struct DeformerOptions {
     pub bind: BindOptions,
     pub solve: SolveOptions,
-    /// How far the deformation reaches from the curves, in the mesh's units: vertices farther
-    /// from every rest sample keep their incoming positions (they are pinned as boundary values
-    /// of both solves). 0: no limit, the
-    /// paper's behaviour (the whole component a curve touches follows the curvenet).
-    pub reach: f64,
+    /// How far the deformation reaches from the curves: vertices beyond it keep their incoming
+    /// positions (they are pinned as boundary values of both solves). Derived from the curvenet
+    /// unless told otherwise ([`reach`]).
+    pub reach: Reach,
 }
 
 /// Timings and sizes of [`ProfileDeformer::bind`].
@@ -308,7 +308,13 @@ impl ProfileDeformer {
                 samples: sampling.len(),
             });
         }
-        let far = reach::beyond(&mesh.points, &rest_positions, options.reach);
+        let far = ReachField::new(
+            curvenet,
+            options.reach,
+            f64::from(mesh.mean_edge_length()),
+            1.0,
+        )
+        .map_or_else(Vec::new, |field| field.beyond(&mesh.points));
         let pins = reach::pin(&mut cut.mesh, &far);
         let pin_rest = reach::pin_targets(&pins, &mesh.points);
         let sample_anchors: Vec<Anchor> = cut

@@ -7,7 +7,7 @@
 
 use curvenet_geom::{PolyMesh, Surface};
 use curvenet_model::{Basis, Curvenet};
-use curvenet_profile::deformer::{DeformerOptions, ProfileDeformer};
+use curvenet_profile::deformer::{DeformerOptions, ProfileDeformer, Reach};
 use curvenet_subdiv::{refine_uniform, Scheme, SubdivError, SubdivMesh};
 use glam::{DVec3, Vec3};
 
@@ -139,7 +139,12 @@ fn one_rig_on_four_tessellations_including_a_catmull_clark_level() {
     let deformed: Vec<PolyMesh> = tessellations
         .iter()
         .map(|(name, mesh)| {
-            let deformer = ProfileDeformer::bind(mesh, &cn, &DeformerOptions::default())
+            // The bend moves the whole patch: the method's own behaviour, with no reach limit.
+            let options = DeformerOptions {
+                reach: Reach::Unlimited,
+                ..DeformerOptions::default()
+            };
+            let deformer = ProfileDeformer::bind(mesh, &cn, &options)
                 .unwrap_or_else(|e| panic!("{name}: {e}"));
             let mut out = vec![Vec3::ZERO; mesh.points.len()];
             deformer.deform(&posed, &mut out).unwrap();

@@ -57,7 +57,8 @@ pub const NO_ANIM_LAYER: &str =
 
 impl Session {
     /// Adds the layer [`Op::Adjust`](crate::Op::Adjust) keys go to (created when it does not
-    /// exist, and then sublayered into the stage's root layer, strongest, on save). It must not
+    /// exist, and then sublayered into the stage's root layer, strongest, on save — or into the
+    /// stage file of [`Session::edit_stage`] when that root is not ours to rewrite). It must not
     /// be the rig layer: the two are saved separately.
     pub fn with_anim_layer(mut self, path: &Path) -> Result<Session, EditError> {
         if crate::session::same_file(path, self.layer_path()) {
@@ -76,6 +77,16 @@ impl Session {
             None if layer.was_created() => String::new(),
             None => layer.to_text()?,
         };
+        // New to a root that must not be rewritten: it goes into a stage file of its own.
+        self.plan_root_for(path)?;
+        if self.edit_stage() != self.stage_path()
+            && crate::session::same_file(path, self.edit_stage())
+        {
+            return Err(self.err(format!(
+                "{}: the animation layer must be another layer than the stage file that sublayers the edits",
+                path.display()
+            )));
+        }
         let sublayer_into_root = self.sublayer_entry(path);
         // The pending root layer gains this sublayer too.
         self.pending_root = std::cell::OnceCell::new();
@@ -221,7 +232,7 @@ impl Session {
         values: &AdjustValues,
     ) -> Result<(), EditError> {
         let pending = self.pending_layers()?;
-        let mut reader = StageReader::open_with_overrides(self.stage_path(), &pending)?;
+        let mut reader = StageReader::open_with_overrides(self.edit_stage(), &pending)?;
         let shown = anim::values_at(&mut reader, prim, time)?;
         for op in AdjustOp::ALL {
             let Some(want) = values.get(op) else { continue };

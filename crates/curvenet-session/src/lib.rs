@@ -12,16 +12,32 @@
 //! ([`Session::with_anim_layer`]); without one, an adjust is refused ([`NO_ANIM_LAYER`]) rather
 //! than written into the rig layer, since layering keeps rigging and animation apart.
 //!
+//! [`Session::new_curvenet`] proposes where a new curvenet on a mesh goes (a free name under
+//! its SkelRoot) and its rest pose; [`Session::joint_names`] lists the joints a curvenet binds
+//! to, which every face names as riggers type them ([`curvenet_author::resolve_joint`]).
+//!
 //! Every face (CLI verbs, editor, Python) builds an [`Op`] and calls [`Session::apply`]. The
 //! session keeps what it stored, so a later [`Session::load`] continues from the edit, and
 //! [`Session::pending_layers`] hands the unsaved layers to readers that preview them
-//! (`StageReader::open_with_overrides`, `Evaluator::open_with_overrides`).
+//! (`StageReader::open_with_overrides`, `Evaluator::open_with_overrides`) on
+//! [`Session::edit_stage`].
+//!
+//! A new layer is sublayered into the stage's root layer on save when that root is a text
+//! layer; a character asset handed over as a package (`.usdz`) or a binary crate file is never
+//! rewritten: saving writes a stage file beside the edit layer instead (`rig.stage.usda`, which
+//! sublayers the new layers over the asset), and [`Session::edit_stage`] names it
+//! ([`stage_file`]).
 
 mod anim;
+mod naming;
 mod op;
 mod session;
+pub mod stage_file;
 
 pub use anim::NO_ANIM_LAYER;
 pub use curvenet_usd::anim::AdjustValues;
+pub use naming::{JointSearch, NewCurvenet, NEW_CURVENET_STEM};
 pub use op::{NetCounts, Op, OpDetail, OpOutcome, SplitPoint};
-pub use session::{EditError, Loaded, Session};
+pub use session::{
+    EditError, Loaded, Session, SkinSource, NO_LAYER_FOR_BINARY, NO_LAYER_FOR_PACKAGE,
+};

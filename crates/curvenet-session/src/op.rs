@@ -2,8 +2,8 @@
 //! verbs, the editor's requests and Python all build an `Op` from their own input and call
 //! `apply`, so the same operation writes the same bytes whichever face asked for it.
 
-use crate::session::{EditError, Loaded, Session};
-use curvenet_author::{AuthorError, Options, Plane, SplitAt};
+use crate::session::{EditError, Loaded, Session, SkinSource};
+use curvenet_author::{AuthorError, End, Options, Plane, SkinSampler, SplitAt};
 use curvenet_model::{Basis, Param, ParamValue};
 use curvenet_usd::anim::{AdjustOp, AdjustValues};
 use curvenet_usd::settings;
@@ -24,7 +24,8 @@ pub enum SplitPoint {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Op {
     /// Starts a new curvenet on `mesh`; `deformer` (`profile` | `wire`) and `rest_pose`
-    /// (`projection` | `preceding`) are authored when given.
+    /// (`projection` | `preceding`) are authored when given. Without a rest pose, one on a
+    /// skinned mesh gets `preceding` ([`Session::new_curvenet`]), authored.
     Create {
         curvenet: String,
         mesh: String,
@@ -72,11 +73,19 @@ pub enum Op {
         splines: Option<Vec<usize>>,
         plane: Option<(Vec3, Vec3)>,
     },
-    /// Binds knots to weighted joints (joint path, weight).
+    /// Binds knots to weighted joints (name, weight): a joint's path, its own name or a unique
+    /// suffix of its path ([`curvenet_author::resolve_joint`]); [`OpDetail::Bound`] names the
+    /// full paths.
     Bind {
         curvenet: String,
         knots: Vec<u32>,
         joints: Vec<(String, f32)>,
+    },
+    /// Binds knots (every knot when empty) by the skin under them: the mesh's joint influences
+    /// at each knot's surface point ([`curvenet_author::SkinSampler`]).
+    BindSkin {
+        curvenet: String,
+        knots: Vec<u32>,
     },
     /// Removes `joints` (all when empty) from knots' bindings.
     Unbind {
@@ -119,6 +128,7 @@ impl Op {
             | Op::Slide { curvenet, .. }
             | Op::Mirror { curvenet, .. }
             | Op::Bind { curvenet, .. }
+            | Op::BindSkin { curvenet, .. }
             | Op::Unbind { curvenet, .. }
             | Op::Set { curvenet, .. }
             | Op::Adjust { curvenet, .. } => curvenet,
@@ -135,6 +145,8 @@ pub enum OpDetail {
     Deleted,
     Drawn {
         splines: Vec<usize>,
+        /// The new knots bound by the skin (drawing on a skinned mesh binds them so).
+        skin_bound: Vec<u32>,
     },
     Split(curvenet_author::Split),
     DeletedSplines {
@@ -159,6 +171,10 @@ pub enum OpDetail {
     },
     Unbound {
         knots: Vec<u32>,
+    },
+    /// Knots bound by the skin, each with the joints it took.
+    SkinBound {
+        knots: Vec<(u32, Vec<(String, f32)>)>,
     },
     /// The settings authored, in the order they are written.
     Set {
@@ -197,7 +213,10 @@ impl OpOutcome {
         let mut v = match &self.detail {
             OpDetail::Created { mesh } => json!({"created": self.curvenet, "mesh": mesh}),
             OpDetail::Deleted => json!({"deleted": self.curvenet}),
-            OpDetail::Drawn { splines } => json!({"drawn": splines}),
+            OpDetail::Drawn {
+                splines,
+                skin_bound,
+            } => json!({"drawn": splines, "boundFromSkin": skin_bound}),
             OpDetail::Split(s) => {
                 json!({"knot": s.knot, "first": s.first, "second": s.second, "t": s.t})
             }
@@ -210,6 +229,14 @@ impl OpOutcome {
             OpDetail::Mirrored { pairs } => json!({"pairs": pairs}),
             OpDetail::Bound { knots, joints } => json!({"bound": knots, "joints": joints}),
             OpDetail::Unbound { knots } => json!({"unbound": knots}),
+            OpDetail::SkinBound { knots } => {
+                let joints: serde_json::Map<String, Value> = knots
+                    .iter()
+                    .map(|(k, j)| (k.to_string(), json!(j)))
+                    .collect();
+                let bound: Vec<u32> = knots.iter().map(|(k, _)| *k).collect();
+                json!({"boundFromSkin": bound, "joints": joints})
+            }
             OpDetail::Set { values } => {
                 let set: serde_json::Map<String, Value> = values
                     .iter()
@@ -281,6 +308,9 @@ impl Session {
 
     /// [`Session::apply`] for the operations that edit the rig layer.
     fn apply_rig(&mut self, op: &Op) -> Result<OpOutcome, EditError> {
+        if self.edits_would_rewrite_the_asset() {
+            return Err(self.err(crate::session::NO_LAYER_FOR_BINARY));
+        }
         let curvenet = op.curvenet().to_string();
         match op {
             Op::Delete { .. } => {
@@ -308,7 +338,14 @@ impl Session {
                     .map_err(|m| self.err(m))?;
                 let mut loaded = self.create(&curvenet, mesh, *basis)?;
                 loaded.deformer = deformer.clone();
-                loaded.rest_pose = rest_pose.clone();
+                // Unasked, a curvenet on a skinned mesh layers on the skin (authored, so the
+                // layer says so): what the editor's create panel proposes too.
+                loaded.rest_pose = match rest_pose {
+                    Some(r) => Some(r.clone()),
+                    None => Some(self.new_curvenet(mesh)?.rest_pose)
+                        .filter(|r| *r == "preceding")
+                        .map(str::to_string),
+                };
                 let counts = counts(&loaded);
                 self.store_owned(loaded)?;
                 Ok(OpOutcome {
@@ -320,7 +357,13 @@ impl Session {
             _ => {
                 let (mut loaded, was_edited) = self.take_edited(&curvenet)?;
                 let before = (loaded.net.clone(), loaded.settings.clone());
-                let result = edit(&mut loaded, op, self.stage_path());
+                let skin = match op {
+                    Op::Draw { .. } | Op::BindSkin { .. } => self.skin_source(&loaded),
+                    _ => Ok(None),
+                };
+                let result = skin
+                    .and_then(|skin| needs_skin(op, skin, &loaded, self.stage_path()))
+                    .and_then(|skin| edit(&mut loaded, op, self.stage_path(), skin.as_ref()));
                 let result = match result {
                     Ok(detail) => {
                         let counts = counts(&loaded);
@@ -354,8 +397,38 @@ fn counts(l: &Loaded) -> NetCounts {
     }
 }
 
+/// The skin an operation binds knots by, when it does: [`Op::BindSkin`] refuses a mesh without
+/// one, [`Op::Draw`] then binds nothing.
+fn needs_skin(
+    op: &Op,
+    source: Option<SkinSource>,
+    loaded: &Loaded,
+    stage: &std::path::Path,
+) -> Result<Option<SkinSource>, EditError> {
+    match (source, op) {
+        (None, Op::BindSkin { curvenet, .. }) => Err(EditError::Other {
+            file: stage.to_path_buf(),
+            message: format!(
+                "{curvenet}: its mesh {} has no skin on the curvenet's skeleton to bind by",
+                loaded.mesh
+            ),
+        }),
+        (source, _) => Ok(source),
+    }
+}
+
+/// The sampler over `skin`: its cage, else the curvenet's own `surface` (the mesh's polygons).
+fn sampler<'a>(skin: &'a SkinSource, surface: &'a curvenet_geom::Surface) -> SkinSampler<'a> {
+    SkinSampler::new(skin.cage.as_ref().unwrap_or(surface), &skin.influences)
+}
+
 /// The curvenet operations, on a loaded curvenet.
-fn edit(loaded: &mut Loaded, op: &Op, stage: &std::path::Path) -> Result<OpDetail, EditError> {
+fn edit(
+    loaded: &mut Loaded,
+    op: &Op,
+    stage: &std::path::Path,
+    skin: Option<&SkinSource>,
+) -> Result<OpDetail, EditError> {
     let fail = |l: &Loaded, e: AuthorError| l.author_error(stage, e);
     let surface = loaded.surface.clone();
     Ok(match op {
@@ -370,7 +443,30 @@ fn edit(loaded: &mut Loaded, op: &Op, stage: &std::path::Path) -> Result<OpDetai
                 .net
                 .draw(&surface, &local, options)
                 .map_err(|e| fail(loaded, e))?;
-            OpDetail::Drawn { splines }
+            // New knots on a skinned mesh follow the skin at once, so a half-drawn curvenet
+            // never stays at rest while the body moves; knots already bound keep their binding.
+            let mut skin_bound: Vec<u32> = Vec::new();
+            if let Some(skin) = skin {
+                for &s in &splines {
+                    for end in [End::Start, End::End] {
+                        let k = loaded.net.knot_of(s, end).map_err(|e| fail(loaded, e))?;
+                        if loaded.net.influences().of_point(k).is_empty()
+                            && !skin_bound.contains(&k)
+                        {
+                            skin_bound.push(k);
+                        }
+                    }
+                }
+                skin_bound.sort_unstable();
+                loaded
+                    .net
+                    .bind_knots_from_skin(&skin_bound, &sampler(skin, &surface))
+                    .map_err(|e| fail(loaded, e))?;
+            }
+            OpDetail::Drawn {
+                splines,
+                skin_bound,
+            }
         }
         Op::Split { spline, at, .. } => {
             let how = match *at {
@@ -430,6 +526,13 @@ fn edit(loaded: &mut Loaded, op: &Op, stage: &std::path::Path) -> Result<OpDetai
             OpDetail::Mirrored { pairs: m.pairs }
         }
         Op::Bind { knots, joints, .. } => {
+            // Joints as typed (a joint's own name, a suffix of its path) are bound, and
+            // reported, as the full paths they name.
+            let joints: Vec<(String, f32)> = joints
+                .iter()
+                .map(|(n, w)| Ok((loaded.net.influences().joint_path(n)?.to_string(), *w)))
+                .collect::<Result<_, AuthorError>>()
+                .map_err(|e| fail(loaded, e))?;
             let refs: Vec<(&str, f32)> = joints.iter().map(|(n, w)| (n.as_str(), *w)).collect();
             loaded
                 .net
@@ -437,8 +540,38 @@ fn edit(loaded: &mut Loaded, op: &Op, stage: &std::path::Path) -> Result<OpDetai
                 .map_err(|e| fail(loaded, e))?;
             OpDetail::Bound {
                 knots: knots.clone(),
-                joints: joints.clone(),
+                joints,
             }
+        }
+        Op::BindSkin { knots, .. } => {
+            let knots = match knots.is_empty() {
+                true => loaded.net.knots(),
+                false => knots.clone(),
+            };
+            // `needs_skin` refused a mesh without skin, so one is here.
+            let Some(skin) = skin else {
+                return Err(EditError::Other {
+                    file: stage.to_path_buf(),
+                    message: format!("{}: no skin to bind by", loaded.path),
+                });
+            };
+            loaded
+                .net
+                .bind_knots_from_skin(&knots, &sampler(skin, &surface))
+                .map_err(|e| fail(loaded, e))?;
+            let inf = loaded.net.influences();
+            let knots = knots
+                .iter()
+                .map(|&k| {
+                    let joints = inf
+                        .of_point(k)
+                        .iter()
+                        .map(|&(j, w)| (inf.joints[j as usize].clone(), w))
+                        .collect();
+                    (k, joints)
+                })
+                .collect();
+            OpDetail::SkinBound { knots }
         }
         Op::Unbind { knots, joints, .. } => {
             let names: Vec<&str> = joints.iter().map(String::as_str).collect();

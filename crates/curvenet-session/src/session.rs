@@ -1,6 +1,7 @@
+use crate::stage_file;
 use curvenet_author::{AuthorError, BoundCurvenet, PointInfluences};
-use curvenet_geom::Surface;
-use curvenet_model::{Basis, Param, ParamValue, Scene};
+use curvenet_geom::{Scheme, SubdivMesh, Surface};
+use curvenet_model::{Basis, Influences, Param, ParamValue, Scene};
 use curvenet_usd::rig::{BindingSpec, CurvenetSpec, RigLayer};
 use curvenet_usd::tokens::{self, UsdToken};
 use curvenet_usd::{StageReader, UsdError};
@@ -69,12 +70,29 @@ impl Loaded {
     }
 }
 
+/// The skin of a curvenet's mesh, for binding its knots by it.
+pub struct SkinSource {
+    /// The mesh's polygons in the curvenet's local space, when the curvenet's own surface is a
+    /// limit surface rather than those polygons.
+    pub cage: Option<Surface>,
+    /// The mesh's joint influences, in the skeleton's joint order.
+    pub influences: Influences,
+}
+
 pub struct Session {
     stage: PathBuf,
     pub(crate) reader: StageReader,
     scene: Scene,
     layer: RigLayer,
-    /// The edit layer is not in the stage's layer stack yet: sublayer it into the root on save.
+    /// The root layer saving sublayers new layers into, and the stage readers of the pending
+    /// edit open ([`Session::edit_stage`]): the stage as opened, or the stage file beside the
+    /// edit layer when the stage's root is not ours to rewrite ([`crate::stage_file`]).
+    root: PathBuf,
+    /// The stage file's header (the asset sublayered, its stage metadata) while it is still to
+    /// be written; `None` once it exists, or when the root is the stage's own.
+    new_stage: Option<curvenet_usd::layer::LayerHeader>,
+    /// The edit layer is not in the root's layer stack yet: sublayer it into the root on save
+    /// (the asset path relative to the root).
     sublayer_into_root: Option<String>,
     /// The edit layer's text when the session opened, for dry-run diffs.
     original_text: String,
@@ -111,12 +129,29 @@ impl Session {
         layer: Option<&Path>,
         overrides: &[(PathBuf, String)],
     ) -> Result<Session, EditError> {
-        let mut reader = StageReader::open_with_overrides(stage, overrides)?;
-        let scene = reader.read_scene()?;
         let target = layer
             .map(Path::to_path_buf)
             .unwrap_or_else(|| stage.to_path_buf());
-        let sublayer_into_root = sublayer_entry(&reader, stage, &target);
+        if layer.is_none() && crate::stage_file::is_package(stage) {
+            return Err(EditError::Other {
+                file: stage.to_path_buf(),
+                message: NO_LAYER_FOR_PACKAGE.to_string(),
+            });
+        }
+        let mut reader = StageReader::open_with_overrides(stage, overrides)?;
+        let mut root = stage.to_path_buf();
+        let mut new_stage = None;
+        if !layer_in_stack(&reader, &target) && !rewritable(stage, overrides) {
+            let file = crate::stage_file::stage_file_for(&target);
+            match crate::stage_file::existing(&file, stage, overrides)? {
+                // An earlier session's stage file: continue through it.
+                true => reader = StageReader::open_with_overrides(&file, overrides)?,
+                false => new_stage = Some(crate::stage_file::header(&reader, stage, &file)?),
+            }
+            root = file;
+        }
+        let scene = reader.read_scene()?;
+        let sublayer_into_root = sublayer_entry(&reader, &root, &target);
         let mut layer = RigLayer::open_or_create(&target)?;
         let original_text = match overridden(overrides, &target) {
             Some(text) => {
@@ -132,6 +167,8 @@ impl Session {
             reader,
             scene,
             layer,
+            root,
+            new_stage,
             sublayer_into_root,
             warnings: Vec::new(),
             edited: BTreeMap::new(),
@@ -161,7 +198,45 @@ impl Session {
     /// How the stage's root layer would name `target` as a sublayer, when it is not in the
     /// layer stack yet.
     pub(crate) fn sublayer_entry(&self, target: &Path) -> Option<String> {
-        sublayer_entry(&self.reader, &self.stage, target)
+        sublayer_entry(&self.reader, &self.root, target)
+    }
+
+    /// The stage the edit composes on: the stage as opened, or — when its root layer is a
+    /// package or a binary crate file, which saving never rewrites — the stage file beside the
+    /// edit layer that saving writes to sublayer the new layers over it
+    /// ([`crate::stage_file`]). Readers of the pending edit open this one with
+    /// [`Session::pending_layers`]; after saving it is the file to open.
+    pub fn edit_stage(&self) -> &Path {
+        &self.root
+    }
+
+    /// Whether saving writes the stage file [`Session::edit_stage`] new (it does not exist yet).
+    pub fn writes_new_stage(&self) -> bool {
+        self.new_stage.is_some()
+    }
+
+    /// Gives `layer` (new to the stage, as an animation layer may be) a root to be sublayered
+    /// into when the session's root is a package or binary crate file that saving must not
+    /// rewrite: the stage file beside `layer` — an earlier session's, continued through, or a
+    /// new one.
+    pub(crate) fn plan_root_for(&mut self, layer: &Path) -> Result<(), EditError> {
+        if self.new_stage.is_some()
+            || layer_in_stack(&self.reader, layer)
+            || rewritable(&self.root, &self.overrides)
+        {
+            return Ok(());
+        }
+        let file = stage_file::stage_file_for(layer);
+        if stage_file::existing(&file, &self.stage, &self.overrides)? {
+            self.reader = StageReader::open_with_overrides(&file, &self.overrides)?;
+            self.scene = self.reader.read_scene()?;
+            self.sublayer_into_root = sublayer_entry(&self.reader, &file, self.layer.path());
+        } else {
+            self.new_stage = Some(stage_file::header(&self.reader, &self.stage, &file)?);
+        }
+        self.root = file;
+        self.pending_root = std::cell::OnceCell::new();
+        Ok(())
     }
 
     /// The warnings gathered so far (each once), leaving none.
@@ -171,6 +246,12 @@ impl Session {
 
     pub fn stage_path(&self) -> &Path {
         &self.stage
+    }
+
+    /// Whether rig edits would go into the stage's own root when that root is an asset as it
+    /// was handed over (a binary crate file), which is never rewritten.
+    pub(crate) fn edits_would_rewrite_the_asset(&self) -> bool {
+        same_file(self.layer.path(), &self.stage) && !rewritable(&self.stage, &self.overrides)
     }
 
     pub fn layer_path(&self) -> &Path {
@@ -257,6 +338,21 @@ impl Session {
     /// when its `subdivisionScheme` subdivides (what renderers show), else its polygons. A build
     /// without OpenSubdiv uses the polygons and says so once in [`Session::take_warnings`].
     fn surface(&mut self, mesh: &str, curvenet: &str) -> Result<(Surface, DMat4), EditError> {
+        let (sub, world_to_local) = self.mesh_in(mesh, curvenet)?;
+        let (surface, warning) = curvenet_subdiv::authoring_surface(&sub)
+            .map_err(|e| self.err(format!("{mesh}: {e}")))?;
+        if let Some(w) = warning {
+            let w = format!("{}: {mesh}: {w}", self.stage.display());
+            if !self.warnings.contains(&w) {
+                self.warnings.push(w);
+            }
+        }
+        Ok((surface, world_to_local))
+    }
+
+    /// `mesh` at the stage's start, carried into the local space of prim `curvenet`, and the
+    /// world-to-local transform that did it.
+    fn mesh_in(&mut self, mesh: &str, curvenet: &str) -> Result<(SubdivMesh, DMat4), EditError> {
         let prim = self
             .scene
             .meshes
@@ -271,15 +367,36 @@ impl Session {
         for p in &mut sub.mesh.points {
             *p = xf.transform_point3(p.as_dvec3()).as_vec3();
         }
-        let (surface, warning) = curvenet_subdiv::authoring_surface(&sub)
-            .map_err(|e| self.err(format!("{mesh}: {e}")))?;
-        if let Some(w) = warning {
-            let w = format!("{}: {mesh}: {w}", self.stage.display());
-            if !self.warnings.contains(&w) {
-                self.warnings.push(w);
-            }
+        Ok((sub, world_to_local))
+    }
+
+    /// The skin of `loaded`'s mesh, when UsdSkel skins that mesh with the skeleton the
+    /// curvenet's knots bind to: what binding by the skin reads.
+    pub(crate) fn skin_source(&mut self, loaded: &Loaded) -> Result<Option<SkinSource>, EditError> {
+        let Some(mesh) = self.scene.meshes.iter().find(|m| m.path == loaded.mesh) else {
+            return Ok(None);
+        };
+        let Some(binding) = &mesh.binding else {
+            return Ok(None);
+        };
+        let skeleton = &self.scene.skeletons[binding.skeleton].path;
+        if loaded.skeleton.as_deref() != Some(skeleton.as_str()) {
+            return Ok(None);
         }
-        Ok((surface, world_to_local))
+        let influences = binding.influences.clone();
+        // The influences live on the polygons' vertices; a subdividing mesh's authoring surface
+        // is its limit surface, with other vertices, so the polygons are built apart.
+        let cage = match mesh.subdivision {
+            Scheme::None => None,
+            _ => {
+                let (sub, _) = self.mesh_in(&loaded.mesh, &loaded.path)?;
+                Some(
+                    Surface::new(&sub.mesh)
+                        .map_err(|e| self.err(format!("{}: {e}", loaded.mesh)))?,
+                )
+            }
+        };
+        Ok(Some(SkinSource { cage, influences }))
     }
 
     /// Loads an existing curvenet for editing: as this session last stored it, else as the
@@ -414,7 +531,7 @@ impl Session {
             return Err(self.err(format!("{curvenet}: a curvenet already exists there")));
         }
         let defined = match deleted {
-            true => StageReader::open_with_overrides(&self.stage, &self.pending_layers()?)?
+            true => StageReader::open_with_overrides(&self.root, &self.pending_layers()?)?
                 .is_defined(curvenet),
             false => self.reader.is_defined(curvenet),
         };
@@ -539,8 +656,9 @@ impl Session {
     }
 
     /// The layers as saving would write them, for reading the pending edit without writing it
-    /// (`StageReader::open_with_overrides`): the edit layer, and the stage's root layer when
-    /// the edit layer is new to it. Each as (file path, usda text).
+    /// (`StageReader::open_with_overrides` on [`Session::edit_stage`]): the edit layer, and the
+    /// root layer when the edit layer is new to it (the stage's own root, or the stage file
+    /// saving writes beside the edit layer). Each as (file path, usda text).
     pub fn pending_layers(&self) -> Result<Vec<(PathBuf, String)>, EditError> {
         let mut layers = vec![(self.layer.path().to_path_buf(), self.layer.to_text()?)];
         if let Some(a) = &self.anim {
@@ -557,16 +675,14 @@ impl Session {
             let text = match self.pending_root.get() {
                 Some(t) => t.clone(),
                 None => {
-                    let mut root = RigLayer::open_or_create(&self.stage)?;
-                    for sub in subs {
-                        root.add_sublayer(sub)?;
-                    }
+                    let (root, _) =
+                        stage_file::root_with(&self.root, self.new_stage.as_ref(), &subs)?;
                     let text = root.to_text()?;
                     let _ = self.pending_root.set(text.clone());
                     text
                 }
             };
-            layers.push((self.stage.clone(), text));
+            layers.push((self.root.clone(), text));
         }
         Ok(layers)
     }
@@ -592,35 +708,64 @@ impl Session {
     }
 
     /// Writes the edit layer (atomically) and, if it is new to the stage, sublayers it into the
-    /// stage's root layer; the same for the animation layer once something was keyed in it.
-    /// With an animation layer, the rig layer is written only if a rig operation was applied.
+    /// root layer — the stage's own when it is a text layer, else the stage file beside the edit
+    /// layer, written new ([`Session::edit_stage`]); the same for the animation layer once
+    /// something was keyed in it. With an animation layer, the rig layer is written only if a
+    /// rig operation was applied. A package or binary crate root is never written.
     pub fn save(&mut self) -> Result<Vec<PathBuf>, EditError> {
-        let mut written = Vec::new();
-        let mut subs = Vec::new();
         // With an animation layer, a session that only keyed leaves the rig layer's file alone
         // (unless it differs from the file, as after an editor's undo past a save).
         let rig_differs =
             !self.original_text.is_empty() && self.layer.to_text()? != self.original_text;
-        if self.rig_edited || self.anim.is_none() || rig_differs {
+        let save_rig = self.rig_edited || self.anim.is_none() || rig_differs;
+        let save_anim = self.anim.as_ref().is_some_and(|a| a.unsaved());
+        let rig_sub = self.sublayer_into_root.as_ref().filter(|_| save_rig);
+        let anim_sub = self
+            .anim
+            .as_ref()
+            .and_then(|a| a.sublayer_into_root.as_ref())
+            .filter(|_| save_anim);
+        let subs: Vec<&String> = rig_sub.into_iter().chain(anim_sub).collect();
+        // Before anything is written: a stage file to write new must still be new (another
+        // writer's file of that name is not overwritten).
+        if !subs.is_empty() && self.new_stage.is_some() && self.root.exists() {
+            return Err(EditError::Other {
+                file: self.root.clone(),
+                message: format!(
+                    "appeared since the session opened; not overwriting it (saving would write it to sublayer {} over {})",
+                    self.layer.path().display(),
+                    self.stage.display()
+                ),
+            });
+        }
+        let root = match subs.is_empty() {
+            true => None,
+            false => Some(stage_file::root_with(
+                &self.root,
+                self.new_stage.as_ref(),
+                &subs,
+            )?),
+        };
+        let mut written = Vec::new();
+        if save_rig {
             self.layer.save()?;
             written.push(self.layer.path().to_path_buf());
-            subs.extend(self.sublayer_into_root.take());
         }
-        if let Some(a) = self.anim.as_mut().filter(|a| a.unsaved()) {
+        if let Some(a) = self.anim.as_mut().filter(|_| save_anim) {
             a.layer.save()?;
             written.push(a.layer.path().to_path_buf());
-            subs.extend(a.sublayer_into_root.take());
         }
-        if !subs.is_empty() {
-            let mut root = RigLayer::open_or_create(&self.stage)?;
-            let mut added = false;
-            for sub in &subs {
-                added |= root.add_sublayer(sub)?;
-            }
-            if added {
-                root.save()?;
-                written.push(self.stage.clone());
-            }
+        if let Some((root, true)) = &root {
+            root.save()?;
+            written.push(self.root.clone());
+            // The stage file exists now, a text layer later saves add to.
+            self.new_stage = None;
+        }
+        if save_rig {
+            self.sublayer_into_root = None;
+        }
+        if let Some(a) = self.anim.as_mut().filter(|_| save_anim) {
+            a.sublayer_into_root = None;
         }
         Ok(written)
     }
@@ -635,24 +780,27 @@ fn text_diff(before: &str, after: &str, path: &Path) -> String {
         .to_string()
 }
 
-/// The sublayer asset path by which `stage`'s root layer would name `target`, unless `target`
-/// is in the stage's layer stack already.
-fn sublayer_entry(reader: &StageReader, stage: &Path, target: &Path) -> Option<String> {
+/// The sublayer asset path by which the root layer `root` would name `target`, unless `target`
+/// is in the layer stack `reader` composes already.
+fn sublayer_entry(reader: &StageReader, root: &Path, target: &Path) -> Option<String> {
     if layer_in_stack(reader, target) {
         return None;
     }
-    let root_dir = stage.parent().unwrap_or(Path::new("."));
-    let dir = if root_dir.as_os_str().is_empty() {
-        Path::new(".")
-    } else {
-        root_dir
-    };
     // The one relative-path policy of the USD edge, as bakes use for their sublayer.
-    Some(
-        curvenet_usd::layer::relative_path(target, dir)
-            .unwrap_or_else(|_| target.display().to_string()),
-    )
+    Some(stage_file::sublayer_path(target, root))
 }
+
+/// Whether saving may sublayer into the root layer at `root`: a text layer (one given as text
+/// in `overrides` is), never a package or a binary crate file ([`crate::stage_file`]).
+pub(crate) fn rewritable(root: &Path, overrides: &[(PathBuf, String)]) -> bool {
+    overridden(overrides, root).is_some() || stage_file::rewritable_root(root)
+}
+
+/// The message for a package opened without a layer to edit: the package itself cannot be.
+pub const NO_LAYER_FOR_PACKAGE: &str = "a .usdz package cannot be edited in place: name the layer edits go to (--layer rig.usda, or layer= in Python); saving writes it and a stage file beside it (rig.stage.usda) that sublayers it over the package";
+
+/// The message for a binary crate file opened without a layer to edit.
+pub const NO_LAYER_FOR_BINARY: &str = "a binary (crate) layer is an asset as it was handed over and is never rewritten: name the layer edits go to (--layer rig.usda, or layer= in Python); saving writes it and a stage file beside it (rig.stage.usda) that sublayers it over the asset";
 
 /// Whether `a` and `b` name the same file (which need not exist yet).
 fn overridden<'a>(overrides: &'a [(PathBuf, String)], path: &Path) -> Option<&'a str> {

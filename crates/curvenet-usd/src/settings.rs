@@ -46,15 +46,25 @@ pub fn parse(p: Param, v: &Json) -> Result<ParamValue, String> {
             .and_then(|n| i32::try_from(n).ok())
             .map(ParamValue::Int)
             .ok_or_else(|| format!("{v}: expected an integer"))?,
-        ParamValue::Float(_) => number(v)
-            .map(ParamValue::Float)
-            .ok_or_else(|| format!("{v}: expected a finite number"))?,
+        // A reach may be lifted: JSON has no infinity, so it is spelled `inf`.
+        ParamValue::Float(_) if p == Param::ProfileDropoffDistance && is_inf(v) => {
+            ParamValue::Float(f32::INFINITY)
+        }
+        ParamValue::Float(_) => number(v).map(ParamValue::Float).ok_or_else(|| match p {
+            Param::ProfileDropoffDistance => format!("{v}: expected a distance, or inf"),
+            _ => format!("{v}: expected a finite number"),
+        })?,
         ParamValue::Floats(_) => v
             .as_array()
             .and_then(|a| a.iter().map(number).collect::<Option<Vec<f32>>>())
             .map(ParamValue::Floats)
             .ok_or_else(|| format!("{v}: expected a list of finite numbers, e.g. [1, 0.5]"))?,
     })
+}
+
+fn is_inf(v: &Json) -> bool {
+    v.as_str()
+        .is_some_and(|s| matches!(s.to_ascii_lowercase().as_str(), "inf" | "infinity"))
 }
 
 /// What a user types after `NAME=` (`0.5`, `wire`, `[1, 0.5]`), read as [`parse`] reads JSON; a
@@ -66,6 +76,9 @@ pub fn parse_text(p: Param, text: &str) -> Result<ParamValue, String> {
 
 /// An `f32` as the shortest decimal that reads back as it (0.3, not 0.30000001192092896).
 fn short(v: f32) -> Json {
+    if v.is_infinite() {
+        return json!(if v > 0.0 { "inf" } else { "-inf" });
+    }
     v.to_string()
         .parse::<f64>()
         .map_or(Json::Null, |x| json!(x))
@@ -215,5 +228,18 @@ mod tests {
         );
         assert!(parse_text(Param::Envelope, "wire").is_err());
         assert!(parse_text(Param::WireSplineScales, "[1, \"a\"]").is_err());
+        // A profile reach may be lifted; no other number may be infinite.
+        let inf = ParamValue::Float(f32::INFINITY);
+        assert_eq!(
+            parse_text(Param::ProfileDropoffDistance, "inf"),
+            Ok(inf.clone())
+        );
+        assert_eq!(
+            parse(Param::ProfileDropoffDistance, &json!("inf")),
+            Ok(inf.clone())
+        );
+        assert_eq!(to_json(&inf), json!("inf"));
+        assert!(parse_text(Param::Envelope, "inf").is_err());
+        assert!(parse_text(Param::WireDropoffDistance, "inf").is_err());
     }
 }

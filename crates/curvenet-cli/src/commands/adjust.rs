@@ -13,7 +13,8 @@ Values are in the knot's own frame, as the evaluator applies them: its position 
 surface, turned with the joints that carry it. Each given op gets a sample at --time; a later \
 key at another time adds a sample. The knot's adjustment prim is the one the stage has, else a \
 new <Curvenet>Knot<K>Adjust beside the curvenet. Only the animation layer is written (created, \
-and sublayered into the stage's root layer, if new).
+and sublayered into the stage's root layer, if new; a .usdz or binary crate root is never \
+rewritten: the layer goes into a stage file beside it, <anim layer stem>.stage.usda, instead).
 
 Examples:
   curvenet adjust examples/arm/shot.usda /Arm/ElbowNet --knot 13 --time 24 --translate 0,0.1,0 --anim-layer examples/arm/anim.usda

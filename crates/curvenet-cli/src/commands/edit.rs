@@ -18,8 +18,11 @@ pub struct Common {
     pub stage: PathBuf,
     /// The Curvenet prim, e.g. /Arm/ElbowNet.
     pub curvenet: String,
-    /// The layer to write (default: the stage's root layer). A new layer is created and
-    /// sublayered into the root layer.
+    /// The layer to write (default: the stage's root layer; a .usdz needs one). A new layer is
+    /// created and sublayered into the root layer on save; when the root is an asset as handed
+    /// over — a .usdz package or a binary crate file (.usdc, binary .usd), never rewritten — it
+    /// goes into a new stage file beside the layer instead, <layer stem>.stage.usda (rig.usda →
+    /// rig.stage.usda), which sublayers it over the asset: open that file to see the edits.
     #[arg(long)]
     pub layer: Option<PathBuf>,
     /// Print what would change and write nothing.
@@ -49,7 +52,8 @@ pub struct DrawOptions {
 pub enum EditCommand {
     /// Start a new curvenet on a mesh.
     #[command(
-        after_help = "Examples:\n  curvenet create shot.usda /Arm/ElbowNet --mesh /Arm/Mesh --layer rig_arms.usda\n  curvenet create shot.usda /Arm/ElbowNet --mesh /Arm/Mesh --rest-pose preceding --layer rig_arms.usda"
+        after_help = "Examples:\n  curvenet create shot.usda /Arm/ElbowNet --mesh /Arm/Mesh --layer rig_arms.usda\n  curvenet create shot.usda /Arm/ElbowNet --mesh /Arm/Mesh --rest-pose preceding --layer rig_arms.usda\n  \
+curvenet create character.usdz /Char/ArmNet --mesh /Char/Body --layer rig.usda\n    (writes rig.usda and rig.stage.usda, which sublayers it over character.usdz: open that one)"
     )]
     Create {
         #[command(flatten)]
@@ -63,6 +67,7 @@ pub enum EditCommand {
         deformer: Option<String>,
         /// What the profile deformer deforms from: the pose the curvenet is drawn in
         /// (`projection`, the schema's fallback) or the mesh as skinning left it (`preceding`).
+        /// Default: `preceding` on a skinned mesh (authored), else the fallback.
         #[arg(long, value_parser = ["projection", "preceding"])]
         rest_pose: Option<String>,
     },
@@ -172,19 +177,33 @@ curvenet mirror shot.usda /Body/Net --splines 0,1 --normal 1,0,0 --point 0,0,0")
         )]
         point: Option<String>,
     },
-    /// Bind knots (and their tangents) to weighted joints of the skeleton.
+    /// Bind knots (and their tangents) to weighted joints of the skeleton, or by the skin under
+    /// them (--from-skin: the mesh's joint weights at each knot's surface point, so the knot
+    /// moves with the skinned surface it sits on).
     #[command(
         after_help = "Examples:\n  curvenet bind shot.usda /Arm/ElbowNet --knots 0,1 --joint shoulder/elbow\n  \
-curvenet bind shot.usda /Arm/ElbowNet --knots 2 --joint shoulder=0.3 --joint shoulder/elbow=0.7"
+curvenet bind shot.usda /Arm/ElbowNet --knots 2 --joint shoulder=0.3 --joint shoulder/elbow=0.7\n  \
+curvenet bind shot.usda /Arm/ElbowNet --from-skin              # every knot\n  \
+curvenet bind shot.usda /Arm/ElbowNet --from-skin --knots 0,3"
     )]
     Bind {
         #[command(flatten)]
         common: Common,
-        #[arg(long, value_delimiter = ',', required = true)]
+        /// The knots to bind (with --from-skin: default every knot).
+        #[arg(long, value_delimiter = ',', required_unless_present = "from_skin")]
         knots: Vec<u32>,
-        /// A joint path, optionally with a weight (JOINT=W); repeat for a blended constraint.
-        #[arg(long = "joint", required = true)]
+        /// A joint, optionally with a weight (JOINT=W); repeat for a blended constraint. Its
+        /// path, its own name or any unique end of its path (whole components: `LeftFoot` for
+        /// `Hips/LeftUpLeg/LeftLeg/LeftFoot`, or `LeftLeg/LeftFoot`); reported as the full path.
+        #[arg(
+            long = "joint",
+            required_unless_present = "from_skin",
+            conflicts_with = "from_skin"
+        )]
         joints: Vec<String>,
+        /// Bind by the skin of the curvenet's mesh instead of to named joints.
+        #[arg(long)]
+        from_skin: bool,
     },
     /// Remove joints (default: all) from knots' bindings.
     #[command(after_help = "Example:\n  curvenet unbind shot.usda /Arm/ElbowNet --knots 0,1")]
@@ -193,6 +212,7 @@ curvenet bind shot.usda /Arm/ElbowNet --knots 2 --joint shoulder=0.3 --joint sho
         common: Common,
         #[arg(long, value_delimiter = ',', required = true)]
         knots: Vec<u32>,
+        /// A joint to remove, named as bind's --joint names it; repeat for several (default: all).
         #[arg(long = "joint")]
         joints: Vec<String>,
     },
@@ -403,6 +423,14 @@ fn to_op(cmd: &EditCommand, common: &Common) -> Result<Op> {
                 _ => None,
             },
         },
+        EditCommand::Bind {
+            knots,
+            from_skin: true,
+            ..
+        } => Op::BindSkin {
+            curvenet,
+            knots: knots.clone(),
+        },
         EditCommand::Bind { knots, joints, .. } => Op::Bind {
             curvenet,
             knots: knots.clone(),
@@ -458,9 +486,16 @@ pub(crate) fn finish(
             .map(|p| p.display().to_string())
             .collect()
     };
+    // A stage file beside the layer (the asset's root is never rewritten): the one to open.
+    let stage_file = (session.edit_stage() != session.stage_path())
+        .then(|| session.edit_stage().display().to_string());
     if let Some(obj) = result.as_object_mut() {
         obj.insert("curvenet".into(), json!(curvenet));
         obj.insert("layer".into(), json!(layer.display().to_string()));
+        obj.insert(
+            "stage".into(),
+            json!(session.edit_stage().display().to_string()),
+        );
         obj.insert("dryRun".into(), json!(out.dry_run));
         obj.insert("written".into(), json!(written));
     }
@@ -469,6 +504,12 @@ pub(crate) fn finish(
     } else if out.dry_run {
         println!("dry run: nothing written; changes to {}:", layer.display());
         print!("{}", session.pending_diff()?);
+        if let Some(file) = stage_file.as_ref().filter(|_| session.writes_new_stage()) {
+            println!(
+                "saving would also write {file}, sublayering the edits over {} (which is not rewritten)",
+                session.stage_path().display()
+            );
+        }
     } else {
         let summary = match (&outcome.detail, outcome.counts) {
             (
@@ -489,6 +530,20 @@ pub(crate) fn finish(
                     .collect();
                 format!(": set {}", set.join(", "))
             }
+            // The joints as bound: full paths, whatever part of them was typed.
+            (OpDetail::Bound { knots, joints }, _) => {
+                let knots: Vec<String> = knots.iter().map(u32::to_string).collect();
+                let joints: Vec<String> = match joints.as_slice() {
+                    [(j, _)] => vec![j.clone()],
+                    many => many.iter().map(|(j, w)| format!("{j}={w}")).collect(),
+                };
+                let s = if knots.len() == 1 { "" } else { "s" };
+                format!(
+                    ": bound knot{s} {} to {}",
+                    knots.join(","),
+                    joints.join(", ")
+                )
+            }
             (_, Some(c)) => format!(
                 ": {} splines, {} knots, {} control points",
                 c.splines, c.knots, c.control_points
@@ -496,6 +551,12 @@ pub(crate) fn finish(
             (_, None) => String::new(),
         };
         println!("{curvenet}{summary}; wrote {}", written.join(", "));
+        if let Some(file) = stage_file.filter(|_| !written.is_empty()) {
+            println!(
+                "open {file} to see {} with the edits (it is not rewritten)",
+                session.stage_path().display()
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -11,21 +11,26 @@ The page, its scripts and three.js are built into the binary: nothing is fetched
 listens on 127.0.0.1 only and every request must carry the token in the printed URL. Edits stay \
 in memory until Save; if the layer changed on disk since it was opened, Save refuses.
 
+A character asset as handed over — a .usdz package or a binary crate file (.usdc, binary .usd) — opens as it is and is never rewritten: Save writes the new layer and, beside it, a stage file <layer stem>.stage.usda (rig.usda → rig.stage.usda) that sublayers it over the asset; the message after Save names it, and opening it shows the asset with the edits. A later `curvenet edit` on the asset with the same --layer continues through that stage file.
+
 Examples:
   curvenet edit examples/arm/shot.usda --layer examples/arm/rig.usda
   curvenet edit examples/arm/shot.usda --layer examples/arm/rig.usda --anim-layer examples/arm/anim.usda
-  curvenet edit shot.usda --layer rig_arms.usda --port 8765 --no-open";
+  curvenet edit shot.usda --layer rig_arms.usda --port 8765 --no-open
+  curvenet edit CesiumMan.usdz --layer rig.usda     # Save writes rig.usda and rig.stage.usda";
 
 #[derive(Args)]
 pub struct EditArgs {
     /// The composed stage to edit.
     pub stage: PathBuf,
-    /// The layer edits are saved to (default: the stage's root layer); a new layer is created
-    /// and sublayered into the root layer on Save.
+    /// The layer edits are saved to (default: the stage's root layer; a .usdz needs one); a new
+    /// layer is created and sublayered into the root layer on Save — or, when the root is a .usdz
+    /// or binary crate asset (never rewritten), into a new stage file beside the layer,
+    /// <layer stem>.stage.usda.
     #[arg(long)]
     pub layer: Option<PathBuf>,
     /// The layer the animator mode keys adjustments in (created, and sublayered into the root
-    /// layer, on Save if new); without it the animator mode is off.
+    /// layer or the stage file, on Save if new); without it the animator mode is off.
     #[arg(long)]
     pub anim_layer: Option<PathBuf>,
     /// The port to listen on (default: any free port).

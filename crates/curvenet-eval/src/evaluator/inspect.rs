@@ -30,7 +30,52 @@ pub struct SegmentAxes {
     pub right: SideAxes,
 }
 
+/// What one curvenet's deformer did to its mesh at one time: the points it came in on and the
+/// points it left, in the mesh's own space.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CurvenetEffect {
+    /// Index into the scene's curvenets.
+    pub curvenet: usize,
+    /// Index into the scene's meshes.
+    pub mesh: usize,
+    pub before: Vec<Vec3>,
+    pub after: Vec<Vec3>,
+}
+
 impl Evaluator {
+    /// What every bound curvenet deformer does at `time`, each on the mesh as skinning and the
+    /// curvenets before it leave it (one evaluation of each mesh, as a bake makes it).
+    pub fn curvenet_effects(&mut self, time: f64) -> Result<Vec<CurvenetEffect>, EvalError> {
+        let mut poses: Vec<Option<SkelPose>> =
+            (0..self.scene.skeletons.len()).map(|_| None).collect();
+        let mut nets: Vec<Option<super::PosedNet>> =
+            (0..self.scene.curvenets.len()).map(|_| None).collect();
+        for (c, net) in nets.iter_mut().enumerate() {
+            if self.deformers[c].is_some() {
+                *net = Some(self.pose_curvenet(c, &mut poses, time)?);
+            }
+        }
+        let mut out = Vec::new();
+        for m in 0..self.scene.meshes.len() {
+            if self.mesh_deformers[m].is_empty() {
+                continue;
+            }
+            let mut trace = Vec::new();
+            let (last, _) = self.deform_mesh(m, &mut poses, &nets, time, Some(&mut trace))?;
+            let mut afters: Vec<Vec<Vec3>> = trace.iter().skip(1).map(|(_, p)| p.clone()).collect();
+            afters.push(last);
+            for ((curvenet, before), after) in trace.into_iter().zip(afters) {
+                out.push(CurvenetEffect {
+                    curvenet,
+                    mesh: m,
+                    before,
+                    after,
+                });
+            }
+        }
+        Ok(out)
+    }
+
     /// Each mesh at `time` as the evaluator leaves it before any curvenet deforms it (UsdSkel's
     /// skinning after blend shapes; at rest, or as animated, when not skinned): (index into
     /// [`Scene::meshes`](curvenet_model::Scene), points in the mesh's own space).
@@ -60,7 +105,7 @@ impl Evaluator {
             nets[d] = Some(self.pose_curvenet(d, poses, time)?);
         }
         let all = std::mem::replace(&mut self.mesh_deformers[m], deformers);
-        let result = self.deform_mesh(m, poses, &nets, time);
+        let result = self.deform_mesh(m, poses, &nets, time, None);
         self.mesh_deformers[m] = all;
         Ok(result?.0)
     }

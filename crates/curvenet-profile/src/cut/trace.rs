@@ -322,11 +322,33 @@ impl Tracer<'_> {
                     ))
                 } else if let Some(e) = refusal {
                     Err(e)
+                } else if let Some(v) = self.corner_toward(cur, target) {
+                    Ok(Move::Along(v))
                 } else {
                     Err(CutError::TraceLost { a, b, face })
                 }
             }
         }
+    }
+
+    /// Where the chord leaves the cursor's edge into none of the faces on it (in their planes) —
+    /// the surface folds sharply at a vertex of the edge and the target lies in a face beyond
+    /// that vertex, as on a glTF character's knee — the walk goes through the vertex: the end of
+    /// the cursor's edge, nearest the target, that a face holding the target touches.
+    fn corner_toward(&self, cur: &Cursor, target: &Cursor) -> Option<u32> {
+        let SurfaceLocation::Edge { edge, .. } = cur.location else {
+            return None;
+        };
+        let theirs = self.faces_of(target.location);
+        let distance = |v: u32| self.mesh_geom.point(v).distance(target.position);
+        edge.iter()
+            .copied()
+            .filter(|&v| {
+                theirs
+                    .iter()
+                    .any(|&(f, _)| self.mesh_geom.faces[f].verts.contains(&v))
+            })
+            .min_by(|&u, &w| distance(u).total_cmp(&distance(w)))
     }
 
     /// The chord parameter of `x`, which must lie strictly beyond the cursor and before b.

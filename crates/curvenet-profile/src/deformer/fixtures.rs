@@ -184,3 +184,11 @@ pub(crate) fn with_separate_face(mesh: &PolyMesh, face: &[Vec3]) -> PolyMesh {
         .collect();
     PolyMesh::new(points, &counts, &indices).unwrap()
 }
+
+/// Options with no reach limit, the paper's behaviour.
+pub(crate) fn unlimited() -> super::DeformerOptions {
+    super::DeformerOptions {
+        reach: super::Reach::Unlimited,
+        ..Default::default()
+    }
+}

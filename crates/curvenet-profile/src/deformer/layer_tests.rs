@@ -3,9 +3,10 @@
 use super::fixtures::*;
 use super::*;
 
+/// Bound with no reach limit: these are the method's own properties (the derived reach has
+/// tests of its own).
 fn bind(mesh: &PolyMesh, cn: &Curvenet) -> ProfileDeformer {
-    ProfileDeformer::bind(mesh, cn, &DeformerOptions::default())
-        .unwrap_or_else(|e| panic!("bind failed: {e}"))
+    ProfileDeformer::bind(mesh, cn, &unlimited()).unwrap_or_else(|e| panic!("bind failed: {e}"))
 }
 
 fn layered(d: &ProfileDeformer, posed: &[Vec3], incoming: &[Vec3], mode: RestMode) -> Vec<Vec3> {
@@ -163,7 +164,7 @@ fn a_reach_pins_what_lies_beyond_it() {
         &mesh,
         &cn,
         &DeformerOptions {
-            reach,
+            reach: Reach::Distance(reach),
             ..DeformerOptions::default()
         },
     )
@@ -273,4 +274,89 @@ fn a_curvenet_across_a_seam_binds_and_keeps_it_closed() {
     assert!(identity < 1e-6, "{identity:e} D");
     assert_eq!(open, 0.0);
     assert!(max_distance(&out, &mesh.points) > 1e-2 * diagonal(&mesh));
+}
+
+/// A ring on a long tube (a limb), layered on an incoming bend of the whole tube with the default
+/// options: vertices beyond the derived reach — half the ring's extent, about 0.7 of its diameter,
+/// along the tube — come out exactly as they came in, bit for bit, while the ring pulled out
+/// reshapes the tube around it.
+#[test]
+fn the_derived_reach_keeps_a_ring_to_its_part_of_a_limb() {
+    let mesh = cylinder(24, 60, 1.0, 12.0);
+    let cn = tube_ring_and_line(0.3, 6.0, 5.9, 6.5);
+    let d = ProfileDeformer::bind(&mesh, &cn, &DeformerOptions::default()).unwrap();
+    let field = ReachField::new(&cn, Reach::Auto, f64::from(mesh.mean_edge_length()), 1.0).unwrap();
+    let reach = field.max_radius();
+    // The line shares the ring's knot: one part, in a 2 × 2 × 0.6 box.
+    assert!(
+        (reach - 0.5 * (8.0f64 + 0.36).sqrt()).abs() < 0.05,
+        "reach {reach}"
+    );
+    assert!(d.bind_report().pinned_vertices > mesh.points.len() / 2);
+    let bend = |p: DVec3| {
+        let a = 0.04 * p.z;
+        DVec3::new(
+            p.x * a.cos() + p.z * a.sin(),
+            p.y,
+            -p.x * a.sin() + p.z * a.cos(),
+        )
+    };
+    let incoming = moved(&mesh.points, bend);
+    // The posed ring: the bend, then pushed out by 30 % where it crosses the line.
+    let posed: Vec<Vec3> = cn
+        .points
+        .iter()
+        .map(|p| {
+            let q = p.as_dvec3();
+            let out = DVec3::new(q.x, q.y, 0.0) * 1.3 + DVec3::Z * q.z;
+            bend(out).as_vec3()
+        })
+        .collect();
+    let out = layered(&d, &posed, &incoming, RestMode::Preceding);
+    let samples = d.rest_samples().to_vec();
+    let distance = |p: Vec3| {
+        samples
+            .iter()
+            .map(|s| s.distance(p.as_dvec3()))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let (mut beyond, mut near_moved) = (0usize, 0.0f64);
+    for (i, p) in mesh.points.iter().enumerate() {
+        let r = distance(*p);
+        if r > reach {
+            beyond += 1;
+            assert_eq!(
+                out[i].to_array().map(f32::to_bits),
+                incoming[i].to_array().map(f32::to_bits),
+                "vertex {i}, {r:.3} from the curves (reach {reach:.3})"
+            );
+        } else if r < 0.1 {
+            near_moved = near_moved.max(f64::from(out[i].distance(incoming[i])));
+        }
+    }
+    eprintln!(
+        "derived reach {reach:.3}: {beyond} of {} vertices beyond it exactly as they came in; \
+         near the ring they move up to {near_moved:.3}",
+        mesh.points.len()
+    );
+    assert!(beyond > mesh.points.len() / 2);
+    assert!(near_moved > 0.2, "the ring reshapes the tube: {near_moved}");
+}
+
+/// A curvenet whose curves cover the whole mesh reaches all of it by default: nothing is pinned,
+/// and its pose moves every vertex as the unlimited deformer does.
+#[test]
+fn a_curvenet_covering_the_mesh_deforms_all_of_it_by_default() {
+    let mesh = grid(20, Tess::Quads);
+    let cn = cross(0.45);
+    let d = ProfileDeformer::bind(&mesh, &cn, &DeformerOptions::default()).unwrap();
+    assert_eq!(d.bind_report().pinned_vertices, 0);
+    let free = bind(&mesh, &cn);
+    let posed = pose(&cn, wrap(0.5));
+    let (a, b) = (
+        layered(&d, &posed, &mesh.points, RestMode::Projection),
+        layered(&free, &posed, &mesh.points, RestMode::Projection),
+    );
+    assert_eq!(a, b, "the default is the unlimited deformer here");
+    assert!(max_distance(&a, &mesh.points) > 1e-2 * diagonal(&mesh));
 }

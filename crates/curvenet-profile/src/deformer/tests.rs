@@ -4,9 +4,10 @@ use curvenet_geom::surface::Surface;
 
 mod aligned;
 
+/// Bound with no reach limit: these are the method's own properties (the derived reach has
+/// tests of its own).
 fn bind(mesh: &PolyMesh, cn: &Curvenet) -> ProfileDeformer {
-    ProfileDeformer::bind(mesh, cn, &DeformerOptions::default())
-        .unwrap_or_else(|e| panic!("bind failed: {e}"))
+    ProfileDeformer::bind(mesh, cn, &unlimited()).unwrap_or_else(|e| panic!("bind failed: {e}"))
 }
 
 fn run(d: &ProfileDeformer, posed: &[Vec3]) -> Vec<Vec3> {

@@ -133,6 +133,14 @@ impl StageReader {
             .is_ok_and(|p| p.is_defined().unwrap_or(false))
     }
 
+    /// Whether any prim composes at `path`: a `def`, or only `over`s (a name a new prim there
+    /// would collide with).
+    pub fn has_prim(&self, path: &str) -> bool {
+        self.stage
+            .prim(path)
+            .is_ok_and(|p| p.is_valid().unwrap_or(false))
+    }
+
     /// Composition problems openusd recovered from (missing sublayers, unresolved references).
     pub fn composition_warnings(&self) -> Vec<String> {
         self.stage

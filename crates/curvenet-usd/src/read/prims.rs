@@ -479,7 +479,12 @@ impl StageReader {
             envelope: f(tokens::ENVELOPE)?,
             surface_tolerance: f(tokens::SURFACE_TOLERANCE)?,
             profile: ProfileParams {
-                dropoff_distance: f(tokens::PROFILE_DROPOFF_DISTANCE)?,
+                // `inf` is a reach (no limit): the curvenet's validation below judges it.
+                dropoff_distance: self.schema_value(
+                    path,
+                    tokens::PROFILE_DROPOFF_DISTANCE,
+                    "float",
+                )?,
             },
             wire: WireParams {
                 dropoff_distance: f(tokens::WIRE_DROPOFF_DISTANCE)?,

@@ -128,7 +128,12 @@ fn bad_settings_name_the_prim_and_property() {
         (
             TWO_SPLINES.to_string(),
             "float curvenet:profile:dropoffDistance = -1".to_string(),
-            "/Arm/Net.curvenet:profile:dropoffDistance: is -1; it must be at least 0 (0: no limit)",
+            "/Arm/Net.curvenet:profile:dropoffDistance: is -1; it must be a distance of at least 0 (0: derived from the curvenet, inf: no limit)",
+        ),
+        (
+            TWO_SPLINES.to_string(),
+            "float curvenet:profile:dropoffDistance = nan".to_string(),
+            "/Arm/Net.curvenet:profile:dropoffDistance: is NaN; it must be a distance",
         ),
         (
             "[0, 1, 2, 9]".to_string(),

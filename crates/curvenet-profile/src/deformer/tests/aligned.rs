@@ -197,7 +197,7 @@ fn rings_on_random_edge_loops_of_a_tube() {
         };
         let cn = tube_ring_and_line(a, z, (z - 0.55).max(0.05), (z + 0.55).min(1.95));
         let what = format!("trial {trial}: loop {ring}, angle {a}, knot on a vertex {on_vertex}");
-        let d = ProfileDeformer::bind(&mesh, &cn, &DeformerOptions::default())
+        let d = ProfileDeformer::bind(&mesh, &cn, &unlimited())
             .unwrap_or_else(|e| panic!("{what}: {e}"));
         let on_curve = (0..d.num_vertices())
             .filter(|&v| d.solver().vertex_role(v) == Some(crate::solve::VertexRole::Curve))
