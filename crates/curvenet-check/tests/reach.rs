@@ -8,20 +8,11 @@ use curvenet_check::check_with_overrides;
 use curvenet_model::{Basis, Param, ParamValue};
 use curvenet_session::{Op, OpDetail, Session};
 use glam::Vec3;
-use std::path::Path;
 
 const NET: &str = "/Arm/WristNet";
 
 fn arm_copy() -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/arm");
-    for entry in std::fs::read_dir(src).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "usda") {
-            std::fs::copy(&path, dir.path().join(path.file_name().unwrap())).unwrap();
-        }
-    }
-    dir
+    curvenet_testkit::example_copy("arm")
 }
 
 fn findings(s: &Session) -> Vec<(String, Option<String>, Option<String>, String)> {

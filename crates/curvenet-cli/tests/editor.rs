@@ -10,15 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 fn copy_arm() -> tempfile::TempDir {
-    let arm = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/arm");
-    let dir = tempfile::tempdir().unwrap();
-    for entry in std::fs::read_dir(arm).unwrap() {
-        let p = entry.unwrap().path();
-        if p.is_file() {
-            std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
-        }
-    }
-    dir
+    curvenet_testkit::example_copy("arm")
 }
 
 fn agent() -> ureq::Agent {

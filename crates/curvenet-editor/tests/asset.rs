@@ -3,75 +3,21 @@
 //! layer, and the asset is never rewritten — through undo past the save and a second save.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may panic: that is a failed test
 
-use curvenet_editor::{Config, Server, TOKEN_HEADER};
-use serde_json::{json, Value};
+use serde_json::json;
 use std::path::{Path, PathBuf};
+
+mod common;
+use common::Running;
 
 const ROOT: &str = "/CesiumMan/Geom/Z_UP/Armature/Skeleton_torso_joint_1_3";
 
 fn asset_copy(dir: &Path) -> PathBuf {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/CesiumMan.usdz");
-    assert!(
-        src.exists(),
-        "test asset {} is missing (the shared/ folder sits beside the repository)",
-        src.display()
-    );
     let asset = dir.join("CesiumMan.usdz");
-    std::fs::copy(&src, &asset).unwrap();
+    std::fs::copy(common::asset("CesiumMan.usdz"), &asset).unwrap();
     asset
 }
 
-struct Running {
-    port: u16,
-    token: String,
-    agent: ureq::Agent,
-}
-
 impl Running {
-    fn start(stage: PathBuf, layer: PathBuf) -> Running {
-        let (port, token) = Server::spawn(Config {
-            stage,
-            layer: Some(layer),
-            anim_layer: None,
-            port: 0,
-        })
-        .unwrap();
-        let agent: ureq::Agent = ureq::Agent::config_builder()
-            .http_status_as_error(false)
-            .build()
-            .into();
-        Running { port, token, agent }
-    }
-
-    fn call(&self, path: &str, body: Option<&Value>) -> (u16, Value) {
-        let url = format!("http://127.0.0.1:{}{path}", self.port);
-        let mut r = match body {
-            None => self
-                .agent
-                .get(&url)
-                .header(TOKEN_HEADER, &self.token)
-                .call(),
-            Some(b) => self
-                .agent
-                .post(&url)
-                .header(TOKEN_HEADER, &self.token)
-                .header("Content-Type", "application/json")
-                .send(b.to_string().as_bytes()),
-        }
-        .unwrap();
-        let status = r.status().as_u16();
-        let text = r.body_mut().read_to_string().unwrap();
-        (status, serde_json::from_str(&text).unwrap())
-    }
-
-    fn get(&self, path: &str) -> (u16, Value) {
-        self.call(path, None)
-    }
-
-    fn post(&self, path: &str, body: &Value) -> (u16, Value) {
-        self.call(path, Some(body))
-    }
-
     fn has_net(&self, net: &str) -> bool {
         let (status, scene) = self.get("/api/scene?meshes=0");
         assert_eq!(status, 200, "{scene}");
@@ -90,7 +36,7 @@ fn save_on_a_usdz_writes_the_layer_and_a_stage_file_beside_it_and_never_the_asse
     let bytes = std::fs::read(&asset).unwrap();
     let rig = dir.path().join("rig.usda");
     let stage_file = dir.path().join("rig.stage.usda");
-    let s = Running::start(asset.clone(), rig.clone());
+    let s = Running::start(asset.clone(), Some(rig.clone()), None);
     let (_, status) = s.get("/api/status");
     assert!(
         status["editStage"]

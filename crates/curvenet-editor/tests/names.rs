@@ -3,25 +3,18 @@
 //! what the CLI and Python take.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may panic: that is a failed test
 
-use curvenet_editor::{Config, Server, TOKEN_HEADER};
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::{enc, repo, Running};
 
 const ROOT: &str = "/CesiumMan/Geom/Z_UP/Armature/Skeleton_torso_joint_1_3";
 const FOOT: &str = "Skeleton_torso_joint_1/leg_joint_L_1/leg_joint_L_2/leg_joint_L_3/leg_joint_L_5";
 
 /// A shot layer over CesiumMan in `dir` (the asset itself is never edited).
 fn cesium_shot(dir: &Path) -> PathBuf {
-    let asset = repo().join("../shared/assets/CesiumMan.usdz");
-    assert!(
-        asset.exists(),
-        "test asset {} is missing (the shared/ folder sits beside the repository)",
-        asset.display()
-    );
+    let asset = common::asset("CesiumMan.usdz");
     let shot = dir.join("shot.usda");
     let text = format!(
         "#usda 1.0\n(\n    subLayers = [\n        @{}@\n    ]\n)\n",
@@ -31,67 +24,11 @@ fn cesium_shot(dir: &Path) -> PathBuf {
     shot
 }
 
-struct Running {
-    port: u16,
-    token: String,
-    agent: ureq::Agent,
-}
-
 fn start(stage: PathBuf, layer: PathBuf) -> Running {
-    let (port, token) = Server::spawn(Config {
-        stage,
-        layer: Some(layer),
-        anim_layer: None,
-        port: 0,
-    })
-    .unwrap();
-    let agent: ureq::Agent = ureq::Agent::config_builder()
-        .http_status_as_error(false)
-        .build()
-        .into();
-    Running { port, token, agent }
-}
-
-/// `s` as `encodeURIComponent` spells it (enough for paths and names).
-fn enc(s: &str) -> String {
-    s.bytes()
-        .map(|b| match b {
-            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'_' | b'-' | b'.' => (b as char).to_string(),
-            _ => format!("%{b:02X}"),
-        })
-        .collect()
+    Running::start(stage, Some(layer), None)
 }
 
 impl Running {
-    fn get(&self, path: &str) -> (u16, Value) {
-        let mut r = self
-            .agent
-            .get(format!("http://127.0.0.1:{}{path}", self.port))
-            .header(TOKEN_HEADER, &self.token)
-            .call()
-            .unwrap();
-        let status = r.status().as_u16();
-        (
-            status,
-            serde_json::from_str(&r.body_mut().read_to_string().unwrap()).unwrap(),
-        )
-    }
-
-    fn post(&self, path: &str, body: &Value) -> (u16, Value) {
-        let mut r = self
-            .agent
-            .post(format!("http://127.0.0.1:{}{path}", self.port))
-            .header(TOKEN_HEADER, &self.token)
-            .header("Content-Type", "application/json")
-            .send(body.to_string().as_bytes())
-            .unwrap();
-        let status = r.status().as_u16();
-        (
-            status,
-            serde_json::from_str(&r.body_mut().read_to_string().unwrap()).unwrap(),
-        )
-    }
-
     fn joints(&self, net: &str, q: &str) -> Value {
         let (status, v) = self.get(&format!("/api/joints?curvenet={}&q={}", enc(net), enc(q)));
         assert_eq!(status, 200, "{v}");

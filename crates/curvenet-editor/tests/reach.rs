@@ -3,81 +3,19 @@
 //! that what lies outside it is exactly what the deformer leaves where skinning puts it.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may panic: that is a failed test
 
-use curvenet_editor::{Config, Server, TOKEN_HEADER};
 use serde_json::{json, Value};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
+
+mod common;
+use common::{copy_arm, Running};
 
 const NET: &str = "/Arm/ElbowNet";
 
-/// A temporary copy of examples/arm.
-fn copy_arm() -> tempfile::TempDir {
-    let arm = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/arm");
-    let dir = tempfile::tempdir().unwrap();
-    for entry in std::fs::read_dir(arm).unwrap() {
-        let p = entry.unwrap().path();
-        if p.is_file() {
-            std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
-        }
-    }
-    dir
-}
-
-struct Running {
-    port: u16,
-    token: String,
-    agent: ureq::Agent,
-}
-
 fn start(stage: PathBuf, layer: PathBuf) -> Running {
-    let (port, token) = Server::spawn(Config {
-        stage,
-        layer: Some(layer),
-        anim_layer: None,
-        port: 0,
-    })
-    .unwrap();
-    let agent: ureq::Agent = ureq::Agent::config_builder()
-        .http_status_as_error(false)
-        .build()
-        .into();
-    Running { port, token, agent }
+    Running::start(stage, Some(layer), None)
 }
 
 impl Running {
-    fn url(&self, path: &str) -> String {
-        format!("http://127.0.0.1:{}{path}", self.port)
-    }
-
-    fn get_bytes(&self, path: &str) -> (u16, Vec<u8>) {
-        let mut r = self
-            .agent
-            .get(self.url(path))
-            .header(TOKEN_HEADER, &self.token)
-            .call()
-            .unwrap();
-        (r.status().as_u16(), r.body_mut().read_to_vec().unwrap())
-    }
-
-    fn get(&self, path: &str) -> (u16, Value) {
-        let (status, body) = self.get_bytes(path);
-        (status, serde_json::from_slice(&body).unwrap())
-    }
-
-    fn post(&self, path: &str, body: &Value) -> (u16, Value) {
-        let mut r = self
-            .agent
-            .post(self.url(path))
-            .header(TOKEN_HEADER, &self.token)
-            .header("Content-Type", "application/json")
-            .send(body.to_string().as_bytes())
-            .unwrap();
-        let status = r.status().as_u16();
-        (
-            status,
-            serde_json::from_str(&r.body_mut().read_to_string().unwrap()).unwrap(),
-        )
-    }
-
     /// The answer for `query` (after `?curvenet=…`), which must be 200.
     fn reach(&self, query: &str) -> Value {
         let (status, v) = self.get(&format!("/api/reach?curvenet=%2FArm%2FElbowNet{query}"));

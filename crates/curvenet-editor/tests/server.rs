@@ -1,99 +1,23 @@
 //! The editor's server over HTTP, without a browser, on a copy of the arm example.
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers may panic: that is a failed test
 
-use curvenet_editor::{Config, Server, MAX_BODY, TOKEN_HEADER};
+use curvenet_editor::{MAX_BODY, TOKEN_HEADER};
 use serde_json::{json, Value};
 use std::io::{Read, Write};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-fn arm() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/arm")
-}
+mod common;
+use common::{arm, copy_arm, Running};
 
-/// A temporary copy of examples/arm.
-fn copy_arm() -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    for entry in std::fs::read_dir(arm()).unwrap() {
-        let p = entry.unwrap().path();
-        if p.is_file() {
-            std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
-        }
-    }
-    dir
-}
-
-struct Running {
-    port: u16,
-    token: String,
-    agent: ureq::Agent,
-}
-
-/// Starts a server on its own thread (it owns the session there) on an ephemeral port.
 fn start(stage: PathBuf, layer: Option<PathBuf>) -> Running {
-    start_with(stage, layer, None)
+    Running::start(stage, layer, None)
 }
 
-/// [`start`] with an animation layer.
 fn start_with(stage: PathBuf, layer: Option<PathBuf>, anim_layer: Option<PathBuf>) -> Running {
-    let (port, token) = Server::spawn(Config {
-        stage,
-        layer,
-        anim_layer,
-        port: 0,
-    })
-    .unwrap();
-    let agent: ureq::Agent = ureq::Agent::config_builder()
-        .http_status_as_error(false)
-        .build()
-        .into();
-    Running { port, token, agent }
+    Running::start(stage, layer, anim_layer)
 }
 
 impl Running {
-    fn url(&self, path: &str) -> String {
-        format!("http://127.0.0.1:{}{path}", self.port)
-    }
-
-    fn get(&self, path: &str) -> (u16, Value) {
-        let mut r = self
-            .agent
-            .get(self.url(path))
-            .header(TOKEN_HEADER, &self.token)
-            .call()
-            .unwrap();
-        let status = r.status().as_u16();
-        (
-            status,
-            serde_json::from_str(&r.body_mut().read_to_string().unwrap()).unwrap(),
-        )
-    }
-
-    fn get_text(&self, path: &str) -> String {
-        let mut r = self
-            .agent
-            .get(self.url(path))
-            .header(TOKEN_HEADER, &self.token)
-            .call()
-            .unwrap();
-        assert_eq!(r.status().as_u16(), 200);
-        r.body_mut().read_to_string().unwrap()
-    }
-
-    fn post(&self, path: &str, body: &Value) -> (u16, Value) {
-        let mut r = self
-            .agent
-            .post(self.url(path))
-            .header(TOKEN_HEADER, &self.token)
-            .header("Content-Type", "application/json")
-            .send(body.to_string().as_bytes())
-            .unwrap();
-        let status = r.status().as_u16();
-        (
-            status,
-            serde_json::from_str(&r.body_mut().read_to_string().unwrap()).unwrap(),
-        )
-    }
-
     fn layer(&self) -> String {
         self.get_text("/api/layer")
     }

@@ -18,7 +18,6 @@
 
 use crate::session::{same_file, EditError};
 use curvenet_usd::layer::{LayerFile, LayerHeader};
-use curvenet_usd::tokens::{METERS_PER_UNIT, UP_AXIS};
 use curvenet_usd::StageReader;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -107,22 +106,11 @@ pub(crate) fn header(
     file: &Path,
 ) -> Result<LayerHeader, EditError> {
     let entry = sublayer_path(asset, file);
-    let time = reader.time_range();
-    Ok(LayerHeader {
-        time_codes: reader
-            .has_authored_time_range()
-            .then_some((time.start, time.end)),
-        time_codes_per_second: Some(time.time_codes_per_second),
-        frames_per_second: Some(time.frames_per_second),
-        up_axis: reader.root_metadata_token(UP_AXIS),
-        meters_per_unit: reader.root_metadata_double(METERS_PER_UNIT),
-        documentation: Some(format!(
-            "curvenet {}: the edit layers sublayered over {entry}, which is never rewritten; open this file to see the edits",
-            env!("CARGO_PKG_VERSION")
-        )),
-        default_prim: reader.default_prim(),
-        sublayers: vec![entry],
-    })
+    let documentation = format!(
+        "curvenet {}: the edit layers sublayered over {entry}, which is never rewritten; open this file to see the edits",
+        env!("CARGO_PKG_VERSION")
+    );
+    Ok(LayerHeader::over(reader, &entry, documentation))
 }
 
 /// How a layer at `layer` names `target` as a sublayer: relative to its directory, as bakes and

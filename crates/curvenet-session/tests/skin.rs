@@ -12,17 +12,8 @@ use std::path::Path;
 
 const NET: &str = "/Arm/SkinNet";
 
-/// A copy of `examples/arm` in a temporary directory.
 fn arm_copy() -> tempfile::TempDir {
-    let dir = tempfile::tempdir().unwrap();
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/arm");
-    for entry in std::fs::read_dir(src).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "usda") {
-            std::fs::copy(&path, dir.path().join(path.file_name().unwrap())).unwrap();
-        }
-    }
-    dir
+    curvenet_testkit::example_copy("arm")
 }
 
 /// A ring of `n` strokes around the arm (radius 0.25 about the x axis) at `x`.

@@ -29,6 +29,28 @@ pub struct LayerHeader {
     pub default_prim: Option<String>,
 }
 
+impl LayerHeader {
+    /// The header of a layer over the stage `reader` read, which it names by `sublayer`: that
+    /// stage as its one sublayer and the stage's own metadata (its frame range where authored,
+    /// its rates — a sublayer's time samples are otherwise scaled to the new layer's —, `upAxis`,
+    /// `metersPerUnit`, `defaultPrim`), so it reads as the stage does.
+    pub fn over(reader: &crate::StageReader, sublayer: &str, documentation: String) -> LayerHeader {
+        let time = reader.time_range();
+        LayerHeader {
+            sublayers: vec![sublayer.to_string()],
+            time_codes: reader
+                .has_authored_time_range()
+                .then_some((time.start, time.end)),
+            time_codes_per_second: Some(time.time_codes_per_second),
+            frames_per_second: Some(time.frames_per_second),
+            up_axis: reader.root_metadata_token(crate::tokens::UP_AXIS),
+            meters_per_unit: reader.root_metadata_double(crate::tokens::METERS_PER_UNIT),
+            documentation: Some(documentation),
+            default_prim: reader.default_prim(),
+        }
+    }
+}
+
 /// A layer to author, and the file it is saved to.
 pub struct LayerFile {
     path: PathBuf,

@@ -5,7 +5,6 @@ use super::FloatArray;
 use crate::error::UsdError;
 use crate::layer::{LayerFile, LayerHeader};
 use crate::read::StageReader;
-use crate::tokens::{METERS_PER_UNIT, UP_AXIS};
 use openusd::sdf::Value;
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -49,22 +48,14 @@ pub fn write_refined_layer(
     level: u32,
     opinions: Vec<Opinion>,
 ) -> Result<(), UsdError> {
-    let time = reader.time_range();
-    let header = LayerHeader {
-        sublayers: vec![sublayer.to_string()],
-        time_codes: reader
-            .has_authored_time_range()
-            .then_some((time.start, time.end)),
-        time_codes_per_second: Some(time.time_codes_per_second),
-        frames_per_second: Some(time.frames_per_second),
-        up_axis: reader.root_metadata_token(UP_AXIS),
-        meters_per_unit: reader.root_metadata_double(METERS_PER_UNIT),
-        documentation: Some(format!(
+    let header = LayerHeader::over(
+        reader,
+        sublayer,
+        format!(
             "Refined to level {level} by curvenet {} from {sublayer}",
             env!("CARGO_PKG_VERSION")
-        )),
-        default_prim: reader.default_prim(),
-    };
+        ),
+    );
     let mut layer = LayerFile::create(out);
     let mut prims = BTreeSet::new();
     layer.edit("cannot build the refined layer", |s| {
