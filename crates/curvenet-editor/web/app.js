@@ -473,6 +473,15 @@ window.curvenetTest = {
   meshColors: (path) => overlay.colors(path),
   reach: () => overlay.reachRegion(),
   frameLines: () => view.frames.children.reduce((n, l) => n + l.geometry.attributes.position.count / 2, 0),
+  // After an operation sent straight to the API (fetch('/api/op')), show what the server holds
+  // now, as after an edit made with the tools: scene, frames, changes and check again.
+  refresh: () => run(api.status().then((status) => ({ status }))).then((r) => !!r),
+  // Frames world points as the F key frames the selected knots (every mesh without points),
+  // looking along the current direction or from `from` (a world direction towards the camera).
+  frame: (points, from) => {
+    if (from) view.camera.position.copy(view.controls.target).add(new THREE.Vector3(...from));
+    view.frame(points?.map(([x, y, z]) => new THREE.Vector3(x, y, z)));
+  },
 };
 
 (async () => {
