@@ -44,6 +44,16 @@ echo "== build the curvenet binary (with OpenSubdiv) for the conformance tests"
 cargo build --ignore-rust-version -p curvenet-cli --features opensubdiv
 export CURVENET_BIN="${CARGO_TARGET_DIR:-$repo/target}/debug/curvenet"
 
+# The fuzz targets (fuzz/, a cargo workspace of its own) are only type-checked here, on the stable
+# toolchain and without libFuzzer's instrumentation, so that an API change cannot break them
+# unseen; fuzz/README.md says how to build and run them. The main Cargo.lock pins the same
+# versions (fuzz/Cargo.lock is not committed) and the main target directory is shared, so what
+# the builds above left there is reused where cargo can (see fuzz/README.md for what is not).
+echo "== cargo check (fuzz targets)"
+cp Cargo.lock fuzz/Cargo.lock
+CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$repo/target}" \
+    cargo check --ignore-rust-version --manifest-path fuzz/Cargo.toml --bins
+
 # The Python package, built as users' `pip install ./python` builds it (maturin, abi3) but in the
 # dev profile and with OpenSubdiv, so it reuses the artifacts above; installed into the venv for
 # tests/conformance/test_python.py, which also installs the wheel into a fresh venv offline (so

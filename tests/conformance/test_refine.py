@@ -2,7 +2,8 @@
 
 The whole file is skipped when the binary under test was built without OpenSubdiv: such a
 build answers `curvenet refine` with exit code 2 and a message naming the `opensubdiv` feature
-(whatever the other arguments), which is what `_has_opensubdiv` looks for.
+(whatever the other arguments), which is what `_has_opensubdiv` looks for. The skip fails the
+conformance run (conftest.py allows none): tests/run_all.sh builds the binary with OpenSubdiv.
 """
 
 import json
@@ -204,6 +205,28 @@ def test_refined_skinned_mesh_bakes_like_usdskel(tmp_path):
         assert cli.max_distance(a, b) <= tol, t
         moved = max(moved, cli.max_distance(a, cli.world_points(stage, "/Arm/Mesh", Usd.TimeCode.Default())))
     assert moved > 100 * tol, "the refined arm actually bends"
+
+
+@pytest.mark.parametrize("level", [1, 2])
+def test_cesium_man_refines_with_its_sixteen_influence_channels(tmp_path, level):
+    """CesiumMan's skin has 4 influences per point (16 floats with their weights): OpenSubdiv's C
+    shim refines at most 4 floats at a time and used to abort the process (SIGABRT) on it."""
+    from test_authoring import MESH
+    out = tmp_path / f"cesium_l{level}.usdc"
+    report, _ = refine(cli.ASSETS / "CesiumMan.usdz", level, out, "--mesh", MESH)
+    stage = cli.open_fresh(out)
+    mesh = stage.GetPrimAtPath(MESH)
+    n = len(UsdGeom.Mesh(mesh).GetPointsAttr().Get())
+    assert n == report["meshes"][0]["points"] > report["meshes"][0]["cagePoints"]
+    binding = UsdSkel.BindingAPI(mesh)
+    k = binding.GetJointIndicesPrimvar().GetElementSize()
+    weights = binding.GetJointWeightsAttr().Get()
+    assert len(binding.GetJointIndicesAttr().Get()) == len(weights) == n * k
+    sums = [sum(weights[i * k:(i + 1) * k]) for i in range(n)]
+    assert max(abs(s - 1) for s in sums) < 1e-4, "refined weights still add up to one"
+    # usd-core skins the refined character: every frame, finite.
+    stage.SetEditTarget(stage.GetSessionLayer())
+    assert UsdSkel.BakeSkinning(stage.Traverse())
 
 
 def test_refuses_to_write_over_its_input(cube):

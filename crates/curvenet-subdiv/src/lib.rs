@@ -46,8 +46,24 @@ use curvenet_geom::{MeshError, PolyMesh, Surface, SurfaceError};
 pub const OPENSUBDIV: bool = cfg!(feature = "opensubdiv");
 
 /// The deepest uniform refinement [`refine_uniform`] makes: each level multiplies the face
-/// count by about 4, so level 8 of a 10k-face cage is 650M faces.
+/// count by about 4, so level 8 of a 10k-face cage would be 650M faces (far more than
+/// [`MAX_REFINED_FACES`] allows).
 pub const MAX_LEVEL: u32 = 8;
+
+/// The most faces a uniform refinement may have ([`refined_face_count`]): 2²⁵, 33.5M. A
+/// refinement peaks at about 330 bytes per refined face (OpenSubdiv's tables for every level
+/// plus the result; measured on a 10k-quad cube at levels 3 and 4), so this is about 11 GB.
+/// OpenSubdiv cannot report running out of memory (`std::bad_alloc` escapes the C shim and
+/// terminates the process) and counts with C `int`s; beyond this, [`refine_uniform`] and
+/// [`Refinement::new`] fail with [`SubdivError::TooManyFaces`] instead. (A 200k-face character
+/// refines to level 3, 12.8M faces.)
+pub const MAX_REFINED_FACES: usize = 1 << 25;
+
+/// The most vertices a face may have, and the most faces or edges a vertex may touch:
+/// OpenSubdiv's `Vtr::VALENCE_LIMIT` (its local indices are 16 bits). OpenSubdiv refuses a mesh
+/// beyond it, printing the reason on stdout; [`SubdivError::FaceTooLarge`] and
+/// [`SubdivError::ValenceTooHigh`] say it instead.
+pub const MAX_VALENCE: usize = 0xffff;
 
 /// Why a subdivision query could not be answered.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -66,6 +82,16 @@ pub enum SubdivError {
     LoopNeedsTriangles { face: usize, count: usize },
     #[error("a crease or corner names a vertex out of range for {points} points")]
     TagOutOfRange { points: usize },
+    #[error("{what} {index} has a sharpness that is not a number")]
+    SharpnessNaN { what: &'static str, index: usize },
+    #[error("face {face} has {count} vertices; OpenSubdiv takes at most {MAX_VALENCE}")]
+    FaceTooLarge { face: usize, count: usize },
+    #[error(
+        "vertex {vertex} touches {valence} faces or edges; OpenSubdiv takes at most {MAX_VALENCE}"
+    )]
+    ValenceTooHigh { vertex: usize, valence: usize },
+    #[error("refinement level {level} would make {faces} faces; the most is {MAX_REFINED_FACES}")]
+    TooManyFaces { level: u32, faces: usize },
     #[error("the mesh has no faces")]
     Empty,
     #[error("no face has a limit surface (interpolateBoundary = none on an open mesh?)")]
@@ -169,15 +195,19 @@ pub fn refined_face_count(cage: &PolyMesh, scheme: Scheme, level: u32) -> usize 
         return cage.face_counts.len();
     }
     let first: usize = match scheme {
-        Scheme::Loop => 4 * cage.face_counts.len(),
+        Scheme::Loop => cage.face_counts.len().saturating_mul(4),
         _ => cage.face_counts.iter().map(|&c| c as usize).sum(),
     };
-    first * 4usize.pow(level - 1)
+    // Saturating: a count too large for `usize` is still too large.
+    first.saturating_mul(4usize.saturating_pow(level - 1))
 }
 
 #[cfg(test)]
 #[cfg(feature = "opensubdiv")]
 mod tests;
+#[cfg(test)]
+#[cfg(feature = "opensubdiv")]
+mod tests_guard;
 #[cfg(test)]
 #[cfg(not(feature = "opensubdiv"))]
 mod tests_off;

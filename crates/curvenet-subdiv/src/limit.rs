@@ -117,6 +117,25 @@ fn on_border(triangles: bool, uv: DVec2) -> bool {
 
 impl Patches {
     fn eval(&self, face: usize, uv: DVec2) -> Option<DVec3> {
+        // Bfr finds the sub-patch of an irregular patch by halving (u, v) down its quadtree and
+        // assumes the point is in the patch's domain: outside it, it extrapolates whichever
+        // sub-patch the halving lands in (and, for an n-gon's sub-faces, would index past its
+        // tables; see `LimitSurface::new`). Every caller keeps (u, v) in the domain (clamped,
+        // or checked by `inside`); this refuses what is not, NaN included, with a little slack
+        // for the rounding of `clamp_domain`.
+        let e = 1e-6;
+        let ok = uv.x >= -e
+            && uv.y >= -e
+            && if self.triangles {
+                uv.x + uv.y <= 1.0 + e
+            } else {
+                uv.x <= 1.0 + e && uv.y <= 1.0 + e
+            };
+        if !ok {
+            return None;
+        }
+        // `get`: a face out of range has no surface. `points` is the patch mesh's own, so every
+        // control-point index the surface reads from it is in range.
         let s = self.surfaces.get(face)?.as_ref()?;
         let p = s
             .evaluate_position(uv.x as f32, uv.y as f32, &self.points)
@@ -338,6 +357,16 @@ impl LimitSurface {
         drop(cage);
 
         let (base, cage_faces) = patch_mesh(m)?;
+        // Every patch is a quad (a triangle for Loop), so no Bfr surface is parameterised by
+        // sub-faces: for an n-gon's, Bfr picks the sub-face from (u, v) and an out-of-range
+        // one indexes past its tables. `patch_mesh` makes it so; this keeps it so.
+        let arity = if m.scheme == Scheme::Loop { 3 } else { 4 };
+        if let Some(f) = base.mesh.face_counts.iter().position(|&c| c != arity) {
+            return Err(SubdivError::OpenSubdiv(format!(
+                "patch face {f} has {} vertices, not {arity}",
+                base.mesh.face_counts[f]
+            )));
+        }
         let refiner = osd::refiner(&base)?;
         // Bfr refines irregular patches (extraordinary vertices; sharp features) this many
         // times before approximating what is left. OpenSubdiv's default of 2 for sharp
@@ -350,6 +379,7 @@ impl LimitSurface {
         let nf = base.mesh.face_counts.len();
         // Bfr surfaces carry their own control-point indices and patch data, so they outlive
         // the factory and refiner, which are not `Send`.
+        // Faces 0..nf of the refiner's base level: `InitVertexSurface` does not check the index.
         let surfaces: Vec<Option<BfrSurface>> = (0..nf)
             .map(|f| {
                 factory
@@ -407,6 +437,8 @@ impl LimitSurface {
     pub fn evaluate(&self, face: usize, u: f32, v: f32) -> Result<(Vec3, Vec3), SubdivError> {
         let uv = DVec2::new(u.into(), v.into());
         let err = SubdivError::Evaluation { face };
+        // (u, v) outside the patch (NaN included) is an error, not a point Bfr extrapolates
+        // to; a face out of range has no surface (`Patches::eval`).
         if !inside(self.patches.triangles, uv) {
             return Err(err);
         }

@@ -79,9 +79,11 @@ impl Refinement {
         data: Vec<f32>,
         varying: bool,
     ) -> Result<Vec<f32>, SubdivError> {
-        if data.len() != width * self.cage_points {
+        // Checked: a width that wraps the product round to `data.len()` would otherwise pass, and
+        // the shim would read `width` floats per point from a buffer that has none.
+        if width.checked_mul(self.cage_points) != Some(data.len()) {
             return Err(SubdivError::DataLength {
-                expected: width * self.cage_points,
+                expected: width.saturating_mul(self.cage_points),
                 actual: data.len(),
             });
         }

@@ -32,6 +32,38 @@ fn vertex_data_refines_like_the_points() {
     }
 }
 
+/// OpenSubdiv's C shim refines tuples of 1 to 4 floats and aborts the process on any other
+/// length: wider data (16 influence channels, as CesiumMan's skin has) is refined in groups and
+/// equals each channel refined alone, at every level, both ways.
+#[test]
+fn data_wider_than_four_floats_refines_channel_by_channel() {
+    let m = cube(2);
+    let n = m.mesh.points.len();
+    for width in [5usize, 7, 16] {
+        let data: Vec<f32> = (0..n * width)
+            .map(|i| ((i * 37) % 101) as f32 * 0.01)
+            .collect();
+        for level in 1..=2 {
+            let r = Refinement::new(&m, level).unwrap();
+            for varying in [false, true] {
+                let wide = r.vertex_data(width, data.clone(), varying).unwrap();
+                let refined_n = r.mesh.mesh.points.len();
+                assert_eq!(wide.len(), refined_n * width);
+                for c in 0..width {
+                    let channel: Vec<f32> = (0..n).map(|v| data[v * width + c]).collect();
+                    let alone = r.vertex_data(1, channel, varying).unwrap();
+                    for v in 0..refined_n {
+                        assert_eq!(wide[v * width + c], alone[v], "width {width}, channel {c}");
+                    }
+                }
+            }
+        }
+    }
+    // A buffer of the wrong length is refused, not read past its end.
+    let r = Refinement::new(&m, 1).unwrap();
+    assert!(r.vertex_data(3, vec![0.0; 5], false).is_err());
+}
+
 #[test]
 fn varying_data_is_linear() {
     let m = cube(1);
