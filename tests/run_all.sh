@@ -48,7 +48,8 @@ export CURVENET_BIN="${CARGO_TARGET_DIR:-$repo/target}/debug/curvenet"
 # toolchain and without libFuzzer's instrumentation, so that an API change cannot break them
 # unseen; fuzz/README.md says how to build and run them. The main Cargo.lock pins the same
 # versions (fuzz/Cargo.lock is not committed) and the main target directory is shared, so what
-# the builds above left there is reused where cargo can (see fuzz/README.md for what is not).
+# the builds above left there is reused where cargo can: about 5 minutes on 2 cores from a clean
+# target directory (fuzz/README.md says what it cannot reuse).
 echo "== cargo check (fuzz targets)"
 cp Cargo.lock fuzz/Cargo.lock
 CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$repo/target}" \
