@@ -2,7 +2,8 @@
 //! with a few rings of vertices taken over by the curvenet (constraints on both sides), and
 //! prints the figures beside the paper's (18-core Xeon, times in ms).
 //!
-//! `cargo run --ignore-rust-version --release -p curvenet-profile --example bench_solve`
+//! `cargo run --ignore-rust-version --release -p curvenet-profile --example bench_solve [CASE [FRAMES]]`
+//! (CASE: run only the cases whose name contains it, e.g. `94k`; FRAMES: per case, 21 unless given)
 
 use curvenet_profile::solve::{Corner, CutMesh, ProfileSolver, SolveOptions};
 use curvenet_testkit::Tube;
@@ -129,13 +130,19 @@ fn main() -> Result<(), Box<dyn Error>> {
         ("Panda 22.4k", 150, 150, 97.8, 9.7),
         ("Hand Dense 94k", 307, 307, 408.2, 35.4),
     ];
-    let n_frames = 21;
+    // Optional: the cases whose name contains the first argument, and a frame count.
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let only = args.first().cloned().unwrap_or_default();
+    let n_frames = args.get(1).and_then(|a| a.parse().ok()).unwrap_or(21);
     println!(
         "{:<15} {:>6} {:>5} | {:>8} {:>8} {:>8} {:>8} | {:>8} {:>8} {:>8} | {:>9} | {:>7} {:>7} | {:>8}",
         "case", "verts", "n_c", "assemble", "symbolic", "numeric", "factor", "harmonic", "poisson",
         "frame", "frame 2th", "paper f", "paper s", "rigid err"
     );
     for (name, around, rows, paper_factor, paper_solve) in cases {
+        if !name.contains(only.as_str()) {
+            continue;
+        }
         let case = cylinder(around, rows, &[rows / 5, rows / 2, 4 * rows / 5]);
         let solver = ProfileSolver::new(&case.mesh, &SolveOptions::default())?;
         let stats = solver.build_stats();

@@ -20,7 +20,7 @@
 //! (AMD ordering, supernodal, unrelaxed). The per-frame triangular solves are our own, over that
 //! factor (`solve/kernel.rs`): faer's solve hands each supernode to its dense kernels, and at 3 or
 //! 9 right-hand sides that dispatch costs more than the arithmetic. [`SolveOptions::threads`]
-//! can split the columns over two threads.
+//! lets two threads share the factor's elimination tree, with the same bits as one.
 //!
 //! **Per frame.**
 //! 1. Harmonic step: K f_v = −B f_c for the nine entries of the per-constraint deformation
@@ -134,8 +134,8 @@ pub struct SolveOptions {
     /// Weight of the polygon Laplacian's stabilising term.
     pub lambda: f64,
     /// Threads for the per-frame triangular solves: 1 (the default) solves on the calling
-    /// thread; 2 or more splits the right-hand sides into two column groups (5 + 4 and 2 + 1)
-    /// solved side by side against the shared factor. The build is always sequential.
+    /// thread; 2 or more solves the two halves of the factor's elimination tree side by side
+    /// (rayon's pool), with the same bits as one thread. The build is always sequential.
     pub threads: usize,
 }
 

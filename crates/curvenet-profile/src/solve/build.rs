@@ -327,7 +327,7 @@ pub(super) fn factor(
         })?;
     stats.numeric = t2.elapsed();
     stats.factor_nnz = values.len();
-    let layout = Layout::new(&symbolic, &values).ok_or_else(|| {
+    let (layout, values) = Layout::new(&symbolic, &values).ok_or_else(|| {
         SolveError::Faer("the Cholesky factor is not in the expected supernodal layout".into())
     })?;
     Ok(Some(Factor { values, layout }))

@@ -748,36 +748,50 @@ fn twisting_one_end_of_a_cylinder_twists_smoothly_in_between() {
     }
 }
 
+/// The solve kernel on its own: the SIMD and plain builds, and one thread and two, give the same
+/// bits, and the result solves K x = b. The patch is one component, so its tree is split below a
+/// top, whose rows both groups update.
 #[test]
 fn the_simd_and_plain_solves_agree_to_the_bit_and_solve_k() {
-    let g = cut_grid(16, 8, 2, 1, true);
-    let solver = ProfileSolver::new(&g.mesh, &SolveOptions::default()).unwrap();
-    let factor = solver.factor.as_ref().unwrap();
-    let n = solver.num_unknowns();
-    let mut rng = Rng::lcg(17);
-    let b: Vec<[f64; 9]> = (0..n)
-        .map(|_| std::array::from_fn(|_| rng.range_f64(-1.0, 1.0)))
-        .collect();
-    let mut tmp = vec![[0.0; 9]; factor.layout.scratch_rows()];
-    let (mut x, mut y) = (b.clone(), b.clone());
-    factor.layout.solve(&factor.values, &mut x, &mut tmp);
-    factor.layout.solve_scalar(&factor.values, &mut y, &mut tmp);
-    assert_eq!(x, y);
-    // In the factor's order, K x = b: check against K itself, permuted.
-    let mut rows = b.clone();
-    let mut lane = kernel::Lane::<9>::new(&factor.layout);
-    assert!(factor
-        .layout
-        .solve_unpermuted(&factor.values, &mut rows, &mut lane));
-    let k = solver.stiffness().to_dense();
-    for i in 0..n {
-        for c in 0..9 {
-            let kx: f64 = (0..n).map(|j| k[(i, j)] * rows[j][c]).sum();
-            assert!(
-                (kx - b[i][c]).abs() < 1e-10,
-                "row {i}, column {c}: {kx} vs {}",
-                b[i][c]
-            );
+    let meshes = [
+        ("cylinder", cut_grid(16, 8, 2, 1, true).mesh),
+        ("patch", dirichlet_patch(14).0),
+    ];
+    for (name, mesh) in meshes {
+        let solver = ProfileSolver::new(&mesh, &SolveOptions::default()).unwrap();
+        let factor = solver.factor.as_ref().unwrap();
+        let layout = &factor.layout;
+        let (groups, top) = layout.split_sizes();
+        assert!(groups.iter().all(|&g| g > 0), "{name}: {groups:?}");
+        assert!(top > 0 || name != "patch", "{name}: no top");
+        let n = solver.num_unknowns();
+        let mut rng = Rng::lcg(17);
+        let b: Vec<[f64; 9]> = (0..n)
+            .map(|_| std::array::from_fn(|_| rng.range_f64(-1.0, 1.0)))
+            .collect();
+        let scratch = || vec![[0.0; 9]; layout.scratch_rows()];
+        let top = || vec![[0.0; 9]; layout.top_rows()];
+        let (mut tmp, mut out) = ([scratch(), scratch()], [top(), top()]);
+        let (mut x, mut y, mut z) = (b.clone(), b.clone(), b.clone());
+        layout.solve(&factor.values, &mut x, &mut tmp, &mut out, true);
+        layout.solve(&factor.values, &mut z, &mut tmp, &mut out, false);
+        layout.solve_scalar(&factor.values, &mut y, &mut tmp, &mut out);
+        assert_eq!(x, y, "{name}");
+        assert_eq!(x, z, "{name}");
+        // In the caller's order, K x = b: check against K itself.
+        let mut rows = b.clone();
+        let mut lane = kernel::Lane::<9>::new(layout);
+        assert!(layout.solve_unpermuted(&factor.values, &mut rows, &mut lane, true));
+        let k = solver.stiffness().to_dense();
+        for i in 0..n {
+            for c in 0..9 {
+                let kx: f64 = (0..n).map(|j| k[(i, j)] * rows[j][c]).sum();
+                assert!(
+                    (kx - b[i][c]).abs() < 1e-10,
+                    "{name}: row {i}, column {c}: {kx} vs {}",
+                    b[i][c]
+                );
+            }
         }
     }
 }

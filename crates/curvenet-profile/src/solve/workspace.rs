@@ -1,5 +1,5 @@
 //! The per-frame buffers of [`ProfileSolver`]: right-hand sides, the lanes of the triangular
-//! solves (one or two column groups), and the frame's results.
+//! solves, and the frame's results.
 
 use super::kernel::Lane;
 use super::{ProfileSolver, SolveError};
@@ -25,7 +25,8 @@ pub struct FrameWorkspace {
     pub(super) gradients: Vec<[f64; 9]>,
     /// Poisson right-hand sides and solutions, likewise.
     pub(super) coordinates: Vec<[f64; 3]>,
-    pub(super) lanes: Lanes,
+    /// `None` without unknowns: nothing to solve.
+    pub(super) lanes: Option<Lanes>,
     pub(super) positions: Vec<DVec3>,
     pub(super) vertex_gradients: Vec<DMat3>,
     pub(super) face_gradients: Vec<DMat3>,
@@ -73,19 +74,10 @@ impl ProfileSolver {
     /// Buffers for [`ProfileSolver::deform`], sized for this solver; make one and reuse it.
     pub fn workspace(&self) -> Result<FrameWorkspace, SolveError> {
         let n_u = self.num_unknowns();
-        let lanes = match &self.factor {
-            None => Lanes::Empty,
-            Some(f) if self.split => Lanes::Split {
-                five: Lane::new(&f.layout),
-                four: Lane::new(&f.layout),
-                two: Lane::new(&f.layout),
-                one: Lane::new(&f.layout),
-            },
-            Some(f) => Lanes::Sequential {
-                nine: Lane::new(&f.layout),
-                three: Lane::new(&f.layout),
-            },
-        };
+        let lanes = self.factor.as_ref().map(|f| Lanes {
+            nine: Lane::new(&f.layout),
+            three: Lane::new(&f.layout),
+        });
         Ok(FrameWorkspace {
             gradients: vec![[0.0; 9]; n_u],
             coordinates: vec![[0.0; 3]; n_u],
@@ -120,17 +112,15 @@ impl ProfileSolver {
     pub(super) fn solve9(
         &self,
         rows: &mut [[f64; 9]],
-        lanes: &mut Lanes,
+        lanes: &mut Option<Lanes>,
     ) -> Result<(), SolveError> {
         let Some(factor) = &self.factor else {
             return Ok(());
         };
         let (layout, values) = (&factor.layout, &factor.values[..]);
-        let done = match lanes {
-            Lanes::Sequential { nine, .. } => layout.solve_unpermuted(values, rows, nine),
-            Lanes::Split { five, four, .. } => layout.solve_split(values, rows, five, four),
-            Lanes::Empty => false,
-        };
+        let done = lanes
+            .as_mut()
+            .is_some_and(|l| layout.solve_unpermuted(values, rows, &mut l.nine, self.split));
         solved(done)
     }
 
@@ -138,36 +128,24 @@ impl ProfileSolver {
     pub(super) fn solve3(
         &self,
         rows: &mut [[f64; 3]],
-        lanes: &mut Lanes,
+        lanes: &mut Option<Lanes>,
     ) -> Result<(), SolveError> {
         let Some(factor) = &self.factor else {
             return Ok(());
         };
         let (layout, values) = (&factor.layout, &factor.values[..]);
-        let done = match lanes {
-            Lanes::Sequential { three, .. } => layout.solve_unpermuted(values, rows, three),
-            Lanes::Split { two, one, .. } => layout.solve_split(values, rows, two, one),
-            Lanes::Empty => false,
-        };
+        let done = lanes
+            .as_mut()
+            .is_some_and(|l| layout.solve_unpermuted(values, rows, &mut l.three, self.split));
         solved(done)
     }
 }
 
-/// Buffers for the triangular solves, per column group.
+/// Buffers for the triangular solves of each step.
 #[derive(Debug)]
-pub(super) enum Lanes {
-    /// No unknowns, nothing to solve.
-    Empty,
-    Sequential {
-        nine: Lane<9>,
-        three: Lane<3>,
-    },
-    Split {
-        five: Lane<5>,
-        four: Lane<4>,
-        two: Lane<2>,
-        one: Lane<1>,
-    },
+pub(super) struct Lanes {
+    nine: Lane<9>,
+    three: Lane<3>,
 }
 
 fn solved(done: bool) -> Result<(), SolveError> {
