@@ -8,8 +8,9 @@
 //! resolution as the paper's does (5 samples per mean edge length of control polygon).
 //!
 //! `cargo run --ignore-rust-version --release -p curvenet-profile --example bench_profile`
-//! (`-- SIZE` runs one size: 1k, 22k or 94k; `-- twist` the volume test alone; `-- bind` one 94k
-//! bind, for profilers).
+//! (`-- SIZE` runs one size: 1k, 22k, 94k, 200k or 1M; `-- scale` the two largest, which the
+//! default run leaves out; `-- twist` the volume test alone; `-- bind` one 94k bind, for
+//! profilers).
 
 use curvenet_geom::mesh::PolyMesh;
 use curvenet_model::{Basis, Curvenet};
@@ -28,6 +29,9 @@ const HEIGHTS: [f64; 5] = [0.433, 1.251, 2.069, 2.887, 3.705];
 
 /// (name, sides around, rings along): 48 × 30, 192 × 116 and 400 × 235 side vertices.
 const SIZES: [(&str, usize, usize); 3] = [("1k", 48, 29), ("22k", 192, 115), ("94k", 400, 234)];
+
+/// Beyond the paper: 580 × 346 and 1300 × 770 side vertices, for how bind, solve and memory grow.
+const SCALE: [(&str, usize, usize); 2] = [("200k", 580, 345), ("1M", 1300, 769)];
 
 /// A closed cylinder about z from 0 to HEIGHT: quads around, triangle fans for the caps (one
 /// n-gon each would couple every cap vertex with every other in K).
@@ -259,22 +263,34 @@ fn main() -> Result<(), Box<dyn Error>> {
             println!("{:?}", d.bind_report());
             return Ok(());
         }
+        if arg == "scale" {
+            return run_children(&SCALE);
+        }
         let (name, around, rings) = SIZES
             .iter()
+            .chain(&SCALE)
             .find(|(n, _, _)| n == arg)
-            .ok_or_else(|| format!("unknown size {arg}; one of 1k, 22k, 94k, twist"))?;
+            .ok_or_else(|| {
+                format!("unknown size {arg}; one of 1k, 22k, 94k, 200k, 1M, scale, twist")
+            })?;
         return run_size(name, *around, *rings);
     }
+    run_children(&SIZES)?;
+    run_twist()
+}
+
+/// Each size in a child process of its own (for its own peak memory), under one table header.
+fn run_children(sizes: &[(&str, usize, usize)]) -> Result<(), Box<dyn Error>> {
     println!("| mesh | vertices | samples | analysis ms | cut ms | factor ms | bind ms | solve ms/frame | solve, 2 threads | frame ms | peak MB |");
     println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let me = std::env::current_exe()?;
-    for (name, _, _) in SIZES {
+    for (name, _, _) in sizes {
         let status = Command::new(&me).arg(name).status()?;
         if !status.success() {
             return Err(format!("size {name} failed: {status}").into());
         }
     }
-    run_twist()
+    Ok(())
 }
 
 /// The benchmark measures the solve over the whole mesh (the paper's unlimited reach), so its

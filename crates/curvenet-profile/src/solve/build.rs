@@ -18,6 +18,8 @@ use faer::sparse::linalg::{SupernodalThreshold, SymbolicSupernodalParams};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Par, Side};
 use glam::DVec3;
+use rayon::prelude::*;
+use std::ops::Range;
 use std::time::Instant;
 
 /// What each input vertex is to the solver.
@@ -206,43 +208,60 @@ pub(super) fn assemble(
     lambda: f64,
     n_u: usize,
 ) -> Result<Assembly, SolveError> {
+    // Faces go in fixed runs, assembled side by side on rayon's pool and joined in order, so
+    // the triplets, and K, are the same whatever the thread count.
     let n_faces = mesh.num_faces();
+    let runs: Vec<Range<usize>> = (0..n_faces)
+        .step_by(FACES_PER_RUN)
+        .map(|s| s..(s + FACES_PER_RUN).min(n_faces))
+        .collect();
+    let parts: Vec<Part> = runs
+        .into_par_iter()
+        .map(|faces| assemble_faces(mesh, sources, lambda, faces))
+        .collect::<Result<_, _>>()?;
+    let mut out = Part::default();
     let mut lap_starts = Vec::with_capacity(n_faces + 1);
     lap_starts.push(0);
-    // Sized up front: growing these by doubling copied and page-faulted tens of megabytes on
-    // a 94k-vertex mesh, a good part of the assembly time.
-    let lap_len: usize = mesh
-        .face_starts
-        .windows(2)
-        .map(|w| (w[1] - w[0]).pow(2))
-        .sum();
-    let mut lap = Vec::with_capacity(lap_len);
-    let mut face_has_unknown = Vec::with_capacity(n_faces);
-    let mut rest_moments = Vec::with_capacity(mesh.corners.len());
-    let mut degenerate_faces = Vec::new();
-    let mut k_triplets = Vec::with_capacity(lap_len);
+    for part in parts {
+        let base = out.lap.len();
+        lap_starts.extend(part.lap_ends.iter().map(|e| base + e));
+        out.lap.extend_from_slice(&part.lap);
+        out.face_has_unknown
+            .extend_from_slice(&part.face_has_unknown);
+        out.rest_moments.extend_from_slice(&part.rest_moments);
+        out.degenerate_faces
+            .extend_from_slice(&part.degenerate_faces);
+    }
+    let (k, b) = matrices(mesh, sources, &lap_starts, &out.lap, n_u)?;
+    Ok(Assembly {
+        lap_starts,
+        lap: out.lap,
+        face_has_unknown: out.face_has_unknown,
+        rest_moments: out.rest_moments,
+        degenerate_faces: out.degenerate_faces,
+        k,
+        b,
+    })
+}
+
+/// K and B from the faces' Laplacians, in face order. (Made after the parallel runs rather than
+/// in them: the runs' triplets, held at once, cost more peak memory than making them here costs
+/// time.)
+fn matrices(
+    mesh: &CutMesh,
+    sources: &[Source],
+    lap_starts: &[usize],
+    lap: &[f64],
+    n_u: usize,
+) -> Result<(Matrix, Matrix), SolveError> {
+    let mut k_triplets = Vec::with_capacity(lap.len());
     let mut b_triplets = Vec::new();
-    let mut lf = Vec::new();
-    let mut grad = Vec::new();
-    let mut x = Vec::new();
     for (face, w) in mesh.face_starts.windows(2).enumerate() {
-        let corners = &mesh.corners[w[0]..w[1]];
         let srcs = &sources[w[0]..w[1]];
-        let n = corners.len();
-        x.clear();
-        x.extend(corners.iter().map(|c| c.rest));
-        match laplacian::polygon_laplacian_into(&x, lambda, &mut lf, &mut grad) {
-            Ok(_) => {}
-            Err(LaplacianError::Degenerate { .. }) => {
-                lf = laplacian::edge_laplacian(n, lambda);
-                degenerate_faces.push(face);
-            }
-            Err(source) => return Err(SolveError::Laplacian { face, source }),
-        }
-        let mut any_unknown = false;
+        let n = srcs.len();
+        let lf = &lap[lap_starts[face]..lap_starts[face + 1]];
         for (i, si) in srcs.iter().enumerate() {
             let Source::Unknown(ui) = *si else { continue };
-            any_unknown = true;
             for (k, sk) in srcs.iter().enumerate() {
                 let l = lf[i * n + k];
                 match *sk {
@@ -255,28 +274,73 @@ pub(super) fn assemble(
                 }
             }
         }
-        face_has_unknown.push(any_unknown);
+    }
+    let k = sparse(n_u, n_u, &k_triplets)?;
+    let b = sparse(n_u, mesh.num_constraints, &b_triplets)?;
+    Ok((k, b))
+}
+
+type Matrix = SparseColMat<usize, f64>;
+
+/// Faces per run of the parallel assembly: enough that a run's bookkeeping is small beside its
+/// Laplacians, few enough that two threads share a 1k-face mesh.
+const FACES_PER_RUN: usize = 512;
+
+/// What a run of faces contributes; `lap_ends` are its faces' ends within its own `lap`.
+#[derive(Default)]
+struct Part {
+    lap_ends: Vec<usize>,
+    lap: Vec<f64>,
+    face_has_unknown: Vec<bool>,
+    rest_moments: Vec<DVec3>,
+    degenerate_faces: Vec<usize>,
+}
+
+fn assemble_faces(
+    mesh: &CutMesh,
+    sources: &[Source],
+    lambda: f64,
+    faces: Range<usize>,
+) -> Result<Part, SolveError> {
+    let starts = &mesh.face_starts[faces.start..=faces.end];
+    // Sized up front: growing these by doubling copied and page-faulted tens of megabytes on
+    // a 94k-vertex mesh, a good part of the assembly time.
+    let lap_len: usize = starts.windows(2).map(|w| (w[1] - w[0]).pow(2)).sum();
+    let mut part = Part {
+        lap_ends: Vec::with_capacity(faces.len()),
+        lap: Vec::with_capacity(lap_len),
+        face_has_unknown: Vec::with_capacity(faces.len()),
+        rest_moments: Vec::with_capacity(starts[starts.len() - 1] - starts[0]),
+        ..Part::default()
+    };
+    let (mut lf, mut grad, mut x) = (Vec::new(), Vec::new(), Vec::new());
+    for (face, w) in faces.zip(starts.windows(2)) {
+        let corners = &mesh.corners[w[0]..w[1]];
+        let srcs = &sources[w[0]..w[1]];
+        let n = corners.len();
+        x.clear();
+        x.extend(corners.iter().map(|c| c.rest));
+        match laplacian::polygon_laplacian_into(&x, lambda, &mut lf, &mut grad) {
+            Ok(_) => {}
+            Err(LaplacianError::Degenerate { .. }) => {
+                lf = laplacian::edge_laplacian(n, lambda);
+                part.degenerate_faces.push(face);
+            }
+            Err(source) => return Err(SolveError::Laplacian { face, source }),
+        }
+        let any_unknown = srcs.iter().any(|s| matches!(s, Source::Unknown(_)));
+        part.face_has_unknown.push(any_unknown);
         let centre = laplacian::centroid(&x);
         for (i, si) in srcs.iter().enumerate() {
-            rest_moments.push(match si {
+            part.rest_moments.push(match si {
                 Source::Unknown(_) => rest_moment(&lf, i, &x, centre),
                 _ => DVec3::ZERO,
             });
         }
-        lap.extend_from_slice(&lf);
-        lap_starts.push(lap.len());
+        part.lap.extend_from_slice(&lf);
+        part.lap_ends.push(part.lap.len());
     }
-    let k = sparse(n_u, n_u, &k_triplets)?;
-    let b = sparse(n_u, mesh.num_constraints, &b_triplets)?;
-    Ok(Assembly {
-        lap_starts,
-        lap,
-        face_has_unknown,
-        rest_moments,
-        degenerate_faces,
-        k,
-        b,
-    })
+    Ok(part)
 }
 
 /// The supernodal Cholesky factor of K (`None` without unknowns), timing its symbolic and
