@@ -179,10 +179,19 @@ impl Tracer<'_> {
             };
             // A chord that passes another vertex of the face (a flat corner between two
             // collinear edges) runs along its boundary there: the walk goes through that vertex.
+            // A vertex within 2ε of an end is where the chord starts or stops, not one it
+            // passes: a sample on an edge a hair farther than ε from its vertex in space can be
+            // nearer in the face's plane (bench_profile's 200k cylinder has one), and the walk
+            // would otherwise go on past its target.
             let (s, g) = (frame.to2(cur.position), frame.to2(target.position));
+            let eps = self.eps;
             let passes = geom.verts.iter().zip(&geom.p2).any(|(&v, &q)| {
                 let at = SurfaceLocation::Vertex(v);
-                at != cur.location && at != target.location && segment_point(s, g, q) <= self.eps
+                let at_an_end = q.distance(s) <= 2.0 * eps || q.distance(g) <= 2.0 * eps;
+                at != cur.location
+                    && at != target.location
+                    && !at_an_end
+                    && segment_point(s, g, q) <= eps
             });
             if passes {
                 return Ok(false);
