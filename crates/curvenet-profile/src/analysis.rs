@@ -26,6 +26,7 @@
 //! *different* splines between the same two knots are legal — they bound a lens-shaped region — and
 //! are handled like any other chain (a closed curve of two splines when both knots are interior).
 
+use curvenet_geom::CubicBezier;
 use curvenet_model::{Basis, Curvenet};
 use glam::{DVec3, Vec3};
 use std::collections::BTreeMap;
@@ -184,25 +185,25 @@ pub fn spline_ends(basis: Basis, spline: [u32; 4]) -> (u32, u32) {
 
 /// Spline `spline` over `points` as the Bézier that traces it, in double precision. `None` when the
 /// spline or one of its indices is out of range — the checked counterpart of [`Curvenet::segment`].
-pub fn spline_bezier(curvenet: &Curvenet, points: &[Vec3], spline: usize) -> Option<[DVec3; 4]> {
+pub fn spline_bezier(
+    curvenet: &Curvenet,
+    points: &[Vec3],
+    spline: usize,
+) -> Option<CubicBezier<DVec3>> {
     let ids = curvenet.splines.get(spline)?;
     let mut p = [DVec3::ZERO; 4];
     for (dst, &i) in p.iter_mut().zip(ids) {
         *dst = points.get(i as usize)?.as_dvec3();
     }
-    Some(curvenet.basis.to_bezier(p).0)
-}
-
-/// Length of a control polygon.
-pub(crate) fn polygon_length(b: &[DVec3; 4]) -> f64 {
-    b[0].distance(b[1]) + b[1].distance(b[2]) + b[2].distance(b[3])
+    Some(curvenet.basis.to_bezier(p))
 }
 
 /// Unit direction in which the Bézier `b` leaves its first control point. The first handle that
 /// does not coincide with the knot gives the limiting tangent, so a retracted handle still yields
 /// the curve's true direction.
-fn leaving_direction(b: &[DVec3; 4]) -> Option<DVec3> {
-    let scale = polygon_length(b);
+fn leaving_direction(b: &CubicBezier<DVec3>) -> Option<DVec3> {
+    let scale = b.control_polygon_length();
+    let b = &b.0;
     [b[1] - b[0], b[2] - b[0], b[3] - b[0]]
         .into_iter()
         .find(|v| v.length() > 1e-9 * scale)
@@ -228,7 +229,7 @@ pub(crate) fn checked_spline(
     curvenet: &Curvenet,
     points: &[Vec3],
     spline: usize,
-) -> Result<[DVec3; 4], SplineFault> {
+) -> Result<CubicBezier<DVec3>, SplineFault> {
     let ids = curvenet.splines.get(spline).ok_or(SplineFault::Missing)?;
     for (slot, &index) in ids.iter().enumerate() {
         match points.get(index as usize) {
@@ -242,7 +243,7 @@ pub(crate) fn checked_spline(
 
 /// Checks every spline against the pool (and against the others: no spline twice, none without
 /// length) and returns its Bézier form.
-fn checked_beziers(curvenet: &Curvenet) -> Result<Vec<[DVec3; 4]>, AnalysisError> {
+fn checked_beziers(curvenet: &Curvenet) -> Result<Vec<CubicBezier<DVec3>>, AnalysisError> {
     let n = curvenet.points.len();
     let mut canonical: BTreeMap<[u32; 4], usize> = BTreeMap::new();
     let mut out = Vec::with_capacity(curvenet.splines.len());
@@ -265,7 +266,7 @@ fn checked_beziers(curvenet: &Curvenet) -> Result<Vec<[DVec3; 4]>, AnalysisError
             return Err(AnalysisError::DuplicateSpline { first, second: s });
         }
         canonical.insert(key, s);
-        if polygon_length(&b) <= 0.0 {
+        if b.control_polygon_length() <= 0.0 {
             return Err(AnalysisError::ZeroLengthSpline { spline: s });
         }
         out.push(b);
@@ -339,45 +340,94 @@ pub fn analyse(
         .iter()
         .map(|&s| spline_ends(curvenet.basis, s))
         .collect();
-
-    // Spline ends at each knot, in spline order (so every later choice is deterministic).
-    let mut incidences: BTreeMap<u32, Vec<(usize, bool)>> = BTreeMap::new();
-    for (s, &(a, b)) in ends.iter().enumerate() {
-        incidences.entry(a).or_default().push((s, false));
-        incidences.entry(b).or_default().push((s, true));
+    let table = KnotTable::new(&ends);
+    let curves = walk_curves(&ends, &table)?;
+    let fans = fans(&curves, &beziers, table.intersections.len())?;
+    let mut intersections = Vec::with_capacity(fans.len());
+    for (&knot, fan) in table.intersections.iter().zip(fans) {
+        let p = curvenet.points[knot as usize];
+        let n = normal_at(knot, p)
+            .map(|n| n.as_dvec3())
+            .filter(|n| n.is_finite() && n.length() > 0.0)
+            .ok_or(AnalysisError::NoNormal { knot })?
+            .normalize();
+        intersections.push(order_fan(knot, n, &fan)?);
     }
-    let kind_of = |valence: usize| match valence {
+    Ok(Topology {
+        knots: table.knots,
+        curves,
+        intersections,
+    })
+}
+
+fn kind_of(valence: usize) -> KnotKind {
+    match valence {
         0 | 1 => KnotKind::Anchor,
         2 => KnotKind::Interior,
         _ => KnotKind::Intersection,
-    };
-    let knots: Vec<Knot> = incidences
-        .iter()
-        .map(|(&index, inc)| Knot {
-            index,
-            valence: inc.len(),
-            kind: kind_of(inc.len()),
-        })
-        .collect();
-    // Asked only of spline ends, which are all keys of `incidences`.
-    let kind = |k: u32| kind_of(incidences[&k].len());
-    let intersection_knots: Vec<u32> = knots
-        .iter()
-        .filter(|k| k.kind == KnotKind::Intersection)
-        .map(|k| k.index)
-        .collect();
-    let intersection_index = |k: u32| intersection_knots.binary_search(&k).ok();
-    let curve_end = |k: u32| match kind(k) {
-        KnotKind::Anchor => CurveEnd::Anchor,
-        KnotKind::Interior => CurveEnd::Closed,
-        KnotKind::Intersection => {
-            intersection_index(k).map_or(CurveEnd::Anchor, CurveEnd::Intersection)
-        }
-    };
+    }
+}
 
+/// The spline ends at every knot and what that makes each knot.
+struct KnotTable {
+    /// Spline ends `(spline, at_end)` at each knot, in spline order (so every later choice is
+    /// deterministic).
+    incidences: BTreeMap<u32, Vec<(usize, bool)>>,
+    /// By ascending pool index.
+    knots: Vec<Knot>,
+    /// The intersection knots, ascending: an intersection's index is its position here.
+    intersections: Vec<u32>,
+}
+
+impl KnotTable {
+    fn new(ends: &[(u32, u32)]) -> KnotTable {
+        let mut incidences: BTreeMap<u32, Vec<(usize, bool)>> = BTreeMap::new();
+        for (s, &(a, b)) in ends.iter().enumerate() {
+            incidences.entry(a).or_default().push((s, false));
+            incidences.entry(b).or_default().push((s, true));
+        }
+        let knots: Vec<Knot> = incidences
+            .iter()
+            .map(|(&index, inc)| Knot {
+                index,
+                valence: inc.len(),
+                kind: kind_of(inc.len()),
+            })
+            .collect();
+        let intersections = knots
+            .iter()
+            .filter(|k| k.kind == KnotKind::Intersection)
+            .map(|k| k.index)
+            .collect();
+        KnotTable {
+            incidences,
+            knots,
+            intersections,
+        }
+    }
+
+    /// What a curve ending at knot `k` ends on. Asked only of spline ends, which are all keys of
+    /// `incidences`.
+    fn curve_end(&self, k: u32) -> CurveEnd {
+        match kind_of(self.incidences[&k].len()) {
+            KnotKind::Anchor => CurveEnd::Anchor,
+            KnotKind::Interior => CurveEnd::Closed,
+            KnotKind::Intersection => self
+                .intersections
+                .binary_search(&k)
+                .ok()
+                .map_or(CurveEnd::Anchor, CurveEnd::Intersection),
+        }
+    }
+}
+
+/// Every curve: first the chains from each anchor or intersection (in knot order, then in the
+/// order of the knot's spline ends), then the rings of interior knots left over.
+fn walk_curves(ends: &[(u32, u32)], table: &KnotTable) -> Result<Vec<Curve>, AnalysisError> {
+    let incidences = &table.incidences;
     let mut used = vec![false; ends.len()];
     let mut curves = Vec::new();
-    for k in &knots {
+    for k in &table.knots {
         if k.kind == KnotKind::Interior {
             continue;
         }
@@ -385,13 +435,13 @@ pub fn analyse(
             if used[s] {
                 continue;
             }
-            let (uses, end_knot) = walk(&ends, &incidences, &mut used, k.index, (s, at_end))?;
+            let (uses, end_knot) = walk(ends, incidences, &mut used, k.index, (s, at_end))?;
             curves.push(Curve {
                 splines: uses,
                 start_knot: k.index,
                 end_knot,
-                start: curve_end(k.index),
-                end: curve_end(end_knot),
+                start: table.curve_end(k.index),
+                end: table.curve_end(end_knot),
             });
         }
     }
@@ -401,7 +451,7 @@ pub fn analyse(
             continue;
         }
         let start = ends[s].0;
-        let (uses, end_knot) = walk(&ends, &incidences, &mut used, start, (s, false))?;
+        let (uses, end_knot) = walk(ends, incidences, &mut used, start, (s, false))?;
         curves.push(Curve {
             splines: uses,
             start_knot: start,
@@ -410,9 +460,20 @@ pub fn analyse(
             end: CurveEnd::Closed,
         });
     }
+    Ok(curves)
+}
 
-    // Fans: the direction each curve leaves each intersection.
-    let mut fans: Vec<Vec<(Spoke, usize, DVec3)>> = vec![Vec::new(); intersection_knots.len()];
+/// A curve leaving an intersection: its spoke, the spline it leaves on and the unit direction it
+/// leaves in (not yet projected onto the surface's tangent plane).
+type Leaving = (Spoke, usize, DVec3);
+
+/// Per intersection (`count` of them), the curves leaving it, in curve order.
+fn fans(
+    curves: &[Curve],
+    beziers: &[CubicBezier<DVec3>],
+    count: usize,
+) -> Result<Vec<Vec<Leaving>>, AnalysisError> {
+    let mut fans: Vec<Vec<Leaving>> = vec![Vec::new(); count];
     for (c, curve) in curves.iter().enumerate() {
         for (at_end, end) in [(false, curve.start), (true, curve.end)] {
             let CurveEnd::Intersection(i) = end else {
@@ -431,64 +492,55 @@ pub fn analyse(
             let q = if forward {
                 *b
             } else {
-                [b[3], b[2], b[1], b[0]]
+                let [p0, p1, p2, p3] = b.0;
+                CubicBezier([p3, p2, p1, p0])
             };
             let dir = leaving_direction(&q)
                 .ok_or(AnalysisError::ZeroLengthSpline { spline: u.spline })?;
             fans[i].push((Spoke { curve: c, at_end }, u.spline, dir));
         }
     }
+    Ok(fans)
+}
 
-    let mut intersections = Vec::with_capacity(fans.len());
-    for (&knot, fan) in intersection_knots.iter().zip(fans) {
-        let p = curvenet.points[knot as usize];
-        let n = normal_at(knot, p)
-            .map(|n| n.as_dvec3())
-            .filter(|n| n.is_finite() && n.length() > 0.0)
-            .ok_or(AnalysisError::NoNormal { knot })?
-            .normalize();
-        let mut projected = Vec::with_capacity(fan.len());
-        for &(spoke, spline, d) in &fan {
-            let d = d - n * d.dot(n);
-            if d.length() < 1e-6 {
-                return Err(AnalysisError::TangentAlongNormal { knot, spline });
-            }
-            projected.push((spoke, d.normalize()));
+/// The intersection at `knot`: its fan sorted counter-clockwise around the unit normal `n`, the
+/// directions projected onto the plane normal to it.
+fn order_fan(knot: u32, n: DVec3, fan: &[Leaving]) -> Result<Intersection, AnalysisError> {
+    let mut projected = Vec::with_capacity(fan.len());
+    for &(spoke, spline, d) in fan {
+        let d = d - n * d.dot(n);
+        if d.length() < 1e-6 {
+            return Err(AnalysisError::TangentAlongNormal { knot, spline });
         }
-        // Three spline ends or more meet here, each a spoke.
-        let u = projected[0].1;
-        let v = n.cross(u);
-        let mut sorted: Vec<(f64, Spoke)> = projected
-            .iter()
-            .map(|&(spoke, d)| {
-                let a = d.dot(v).atan2(d.dot(u));
-                (
-                    if a < 0.0 {
-                        a + std::f64::consts::TAU
-                    } else {
-                        a
-                    },
-                    spoke,
-                )
-            })
-            .collect();
-        // Ties (curves leaving in the same direction) fall back to curve order, then start before end.
-        sorted.sort_by(|x, y| {
-            x.0.total_cmp(&y.0)
-                .then(x.1.curve.cmp(&y.1.curve))
-                .then(x.1.at_end.cmp(&y.1.at_end))
-        });
-        intersections.push(Intersection {
-            knot,
-            normal: n,
-            angles: sorted.iter().map(|s| s.0).collect(),
-            spokes: sorted.into_iter().map(|s| s.1).collect(),
-        });
+        projected.push((spoke, d.normalize()));
     }
-
-    Ok(Topology {
-        knots,
-        curves,
-        intersections,
+    // Three spline ends or more meet here, each a spoke.
+    let u = projected[0].1;
+    let v = n.cross(u);
+    let mut sorted: Vec<(f64, Spoke)> = projected
+        .iter()
+        .map(|&(spoke, d)| {
+            let a = d.dot(v).atan2(d.dot(u));
+            (
+                if a < 0.0 {
+                    a + std::f64::consts::TAU
+                } else {
+                    a
+                },
+                spoke,
+            )
+        })
+        .collect();
+    // Ties (curves leaving in the same direction) fall back to curve order, then start before end.
+    sorted.sort_by(|x, y| {
+        x.0.total_cmp(&y.0)
+            .then(x.1.curve.cmp(&y.1.curve))
+            .then(x.1.at_end.cmp(&y.1.at_end))
+    });
+    Ok(Intersection {
+        knot,
+        normal: n,
+        angles: sorted.iter().map(|s| s.0).collect(),
+        spokes: sorted.into_iter().map(|s| s.1).collect(),
     })
 }

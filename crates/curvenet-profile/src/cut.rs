@@ -360,6 +360,67 @@ pub fn bind_on(
     positions: &[DVec3],
     options: &BindOptions,
 ) -> Result<Cut, CutError> {
+    check_inputs(mesh, surface, sampling, positions, options)?;
+    let n_samples = sampling.len();
+    let points: Vec<DVec3> = mesh.points.iter().map(|p| p.as_dvec3()).collect();
+    let diagonal = diagonal(&points);
+    let eps = SNAP_RATIO * diagonal;
+    let mesh_geom = MeshGeom::new(mesh, points)?;
+    let curve_of = curve_of_samples(sampling)?;
+
+    // (1) Projection and classification; one point per knot.
+    let projection = Projection {
+        surface,
+        mesh_geom: &mesh_geom,
+        eps,
+        max_distance: options.max_distance_ratio * diagonal,
+    };
+    let mut samples = positions
+        .iter()
+        .enumerate()
+        .map(|(k, q)| projection.sample(k, *q, curve_of[k]))
+        .collect::<Result<Vec<_>, _>>()?;
+    let group = join_knots(sampling, positions, eps, &mut samples)?;
+    let mut registry = register_samples(&samples, &group)?;
+
+    // (2) Tracing.
+    let (crossings, pieces) = trace_segments(sampling, &mesh_geom, &samples, eps, &mut registry)?;
+
+    // (3) Arrangements, face by face.
+    let faces = FacePieces {
+        mesh_geom: &mesh_geom,
+        pieces: &pieces,
+        registry: &registry,
+        crossings: &crossings,
+        eps,
+    };
+    let (rebuilt, island) = faces.rebuild(n_samples)?;
+    for (s, flag) in samples.iter_mut().zip(island) {
+        s.island = flag;
+    }
+
+    // (4) Corner sources, offsets and locations.
+    let (cut, face_origin, corner_locations) =
+        corners::resolve(rebuilt, &mesh_geom, &registry, &samples, n_samples)?;
+    cut.validate()?;
+    Ok(Cut {
+        mesh: cut,
+        face_origin,
+        corner_locations,
+        samples,
+        crossings,
+        tolerance: eps,
+    })
+}
+
+/// The checks of [`bind_on`]'s arguments against each other, before any work.
+fn check_inputs(
+    mesh: &PolyMesh,
+    surface: &Surface,
+    sampling: &Sampling,
+    positions: &[DVec3],
+    options: &BindOptions,
+) -> Result<(), CutError> {
     let ratio = options.max_distance_ratio;
     if !(ratio.is_finite() && ratio >= 0.0) {
         return Err(CutError::BadOptions(ratio));
@@ -374,21 +435,25 @@ pub fn bind_on(
             expected: n_samples,
         });
     }
+    // Constraint 2k + 1 and every vertex must have a 32-bit index.
     if u32::try_from(2 * n_samples + 1).is_err() || u32::try_from(mesh.points.len()).is_err() {
         return Err(CutError::TooLarge);
     }
-    let points: Vec<DVec3> = mesh.points.iter().map(|p| p.as_dvec3()).collect();
+    Ok(())
+}
+
+/// The bounding-box diagonal of `points`, the scale of every tolerance.
+fn diagonal(points: &[DVec3]) -> f64 {
     let (lo, hi) = points.iter().fold(
         (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
         |(lo, hi), p| (lo.min(*p), hi.max(*p)),
     );
-    let diagonal = (hi - lo).length();
-    let eps = SNAP_RATIO * diagonal;
-    let max_distance = ratio * diagonal;
-    let mesh_geom = MeshGeom::new(mesh, points)?;
+    (hi - lo).length()
+}
 
-    // Curve of each sample, for error messages, and the sampling's numbering.
-    let mut curve_of = vec![0usize; n_samples];
+/// The curve of each sample, for error messages, checking the sampling's numbering on the way.
+fn curve_of_samples(sampling: &Sampling) -> Result<Vec<usize>, CutError> {
+    let mut curve_of = vec![0usize; sampling.len()];
     let mut expected_first = 0usize;
     for (c, curve) in sampling.curves.iter().enumerate() {
         if curve.first != expected_first || curve.samples.len() < 2 {
@@ -397,31 +462,42 @@ pub fn bind_on(
                 first: curve.first,
             });
         }
-        // Contiguous from 0, so every range lies within the `n_samples` samples.
+        // Contiguous from 0, so every range lies within the sampling's samples.
         for k in curve.range() {
             curve_of[k] = c;
         }
         expected_first += curve.samples.len();
     }
+    Ok(curve_of)
+}
 
-    // (1) Projection and classification.
-    let mut samples = Vec::with_capacity(n_samples);
-    for (k, q) in positions.iter().enumerate() {
-        let curve = curve_of[k];
+/// Step (1): where rest samples land on the surface.
+struct Projection<'a> {
+    surface: &'a Surface,
+    mesh_geom: &'a MeshGeom,
+    eps: f64,
+    max_distance: f64,
+}
+
+impl Projection<'_> {
+    /// Rest sample `k` (of curve `curve`) at `q`, projected and classified.
+    fn sample(&self, k: usize, q: DVec3, curve: usize) -> Result<ProjectedSample, CutError> {
         if !q.is_finite() {
             return Err(CutError::NonFiniteSample { sample: k, curve });
         }
-        let sp = surface.closest(q.as_vec3())?;
-        let tri = surface
-            .triangles()
-            .get(sp.triangle)
-            .copied()
-            .ok_or(CutError::Arrangement {
-                face: sp.face,
-                what: "closest point on an unknown triangle",
-            })?;
-        let corners = tri.map(|v| mesh_geom.point(v));
-        let (p, bary) = refine(*q, corners).unwrap_or_else(|| {
+        let sp = self.surface.closest(q.as_vec3())?;
+        let tri =
+            self.surface
+                .triangles()
+                .get(sp.triangle)
+                .copied()
+                .ok_or(CutError::Arrangement {
+                    face: sp.face,
+                    what: "closest point on an unknown triangle",
+                })?;
+        let corners = tri.map(|v| self.mesh_geom.point(v));
+        // The f32 query refined in f64; failing that, its own answer.
+        let (p, bary) = refine(q, corners).unwrap_or_else(|| {
             let b = sp.barycentric.map(f64::from);
             let sum = b[0] + b[1] + b[2];
             if sum.abs() > 0.5 {
@@ -431,35 +507,42 @@ pub fn bind_on(
                 (sp.position.as_dvec3(), b)
             }
         });
-        let distance = (*q - p).length();
-        if distance > max_distance {
+        let distance = (q - p).length();
+        if distance > self.max_distance {
             return Err(CutError::TooFar {
                 sample: k,
                 curve,
                 distance,
-                tolerance: max_distance,
+                tolerance: self.max_distance,
             });
         }
-        let face = mesh_geom.face(sp.face).ok_or(CutError::Arrangement {
+        let face = self.mesh_geom.face(sp.face).ok_or(CutError::Arrangement {
             face: sp.face,
             what: "closest point on an unknown face",
         })?;
-        let (location, p) = classify(face, sp.face, tri, p, bary, eps, k)?;
+        let (location, p) = classify(face, sp.face, tri, p, bary, self.eps, k)?;
         let bary = barycentric(p, corners).unwrap_or(bary);
-        samples.push(ProjectedSample {
+        Ok(ProjectedSample {
             face: sp.face,
             triangle: sp.triangle,
             barycentric: bary,
             surface: p,
-            offset: p - *q,
+            offset: p - q,
             location,
             island: false,
-        });
+        })
     }
+}
 
-    // Knots sampled once per curve end are one point: `group[k]` is the first sample of k's
-    // knot, whose surface point and location the others take.
-    let mut group: Vec<usize> = (0..n_samples).collect();
+/// Knots sampled once per curve end are one point: returns `group`, where `group[k]` is the first
+/// sample of k's knot, whose surface point and location the others take (in `samples`).
+fn join_knots(
+    sampling: &Sampling,
+    positions: &[DVec3],
+    eps: f64,
+    samples: &mut [ProjectedSample],
+) -> Result<Vec<usize>, CutError> {
+    let mut group: Vec<usize> = (0..samples.len()).collect();
     let mut by_knot: HashMap<u32, usize> = HashMap::new();
     for (k, s) in sampling.samples().enumerate() {
         let Some(knot) = s.knot else { continue };
@@ -486,6 +569,11 @@ pub fn bind_on(
             }
         }
     }
+    Ok(group)
+}
+
+/// The curve points of the samples, one per knot group, before tracing adds the crossings'.
+fn register_samples(samples: &[ProjectedSample], group: &[usize]) -> Result<Points, CutError> {
     let mut registry = Points::default();
     for (k, s) in samples.iter().enumerate() {
         let g = group[k];
@@ -504,86 +592,99 @@ pub fn bind_on(
         };
         registry.of_sample.push(id);
     }
+    Ok(registry)
+}
 
-    // (2) Tracing.
+/// Step (2): every segment traced over the surface, curve by curve. Returns the crossings and,
+/// per input face, its pieces; `registry` gains the crossings' points.
+fn trace_segments(
+    sampling: &Sampling,
+    mesh_geom: &MeshGeom,
+    samples: &[ProjectedSample],
+    eps: f64,
+    registry: &mut Points,
+) -> Result<(Vec<Crossing>, Vec<Vec<Piece>>), CutError> {
     let mut crossings: Vec<Crossing> = Vec::new();
     let mut pieces: Vec<Vec<Piece>> = vec![Vec::new(); mesh_geom.faces.len()];
-    {
-        let mut tracer = trace::Tracer {
-            mesh_geom: &mesh_geom,
-            samples: &samples,
-            eps,
-            points: &mut registry,
-            crossings: &mut crossings,
-            pieces: &mut pieces,
-            seg: (0, 0),
-        };
-        for curve in &sampling.curves {
-            let n = curve.samples.len();
-            for j in 0..curve.segment_count() {
-                tracer.segment(curve.first + j, curve.first + (j + 1) % n)?;
+    let mut tracer = trace::Tracer {
+        mesh_geom,
+        samples,
+        eps,
+        points: registry,
+        crossings: &mut crossings,
+        pieces: &mut pieces,
+        seg: (0, 0),
+    };
+    for curve in &sampling.curves {
+        let n = curve.samples.len();
+        for j in 0..curve.segment_count() {
+            tracer.segment(curve.first + j, curve.first + (j + 1) % n)?;
+        }
+    }
+    Ok((crossings, pieces))
+}
+
+/// Step (3)'s input: the traced curve, face by face.
+struct FacePieces<'a> {
+    mesh_geom: &'a MeshGeom,
+    /// Per input face, the pieces inside it or along its edges.
+    pieces: &'a [Vec<Piece>],
+    registry: &'a Points,
+    crossings: &'a [Crossing],
+    eps: f64,
+}
+
+impl FacePieces<'_> {
+    /// Every input face as its cut faces (untouched ones as they are), in face order, and which
+    /// of the `n_samples` samples were removed as islands.
+    fn rebuild(&self, n_samples: usize) -> Result<(Vec<corners::Rebuilt>, Vec<bool>), CutError> {
+        let touched = self.touched();
+        let mut rebuilt = Vec::with_capacity(self.mesh_geom.faces.len());
+        let mut island = vec![false; n_samples];
+        for (f, face) in self.mesh_geom.faces.iter().enumerate() {
+            if !touched[f] {
+                rebuilt.push(corners::Rebuilt::Untouched(f));
+                continue;
+            }
+            let input = arrangement::FaceInput {
+                face: f,
+                geom: face,
+                pieces: &self.pieces[f],
+                points: self.registry,
+                crossings: self.crossings,
+                eps: self.eps,
+            };
+            let out = arrangement::build(&input)?;
+            for k in out.island_samples {
+                island[k] = true;
+            }
+            rebuilt.extend(out.faces.into_iter().map(|c| corners::Rebuilt::Cut(f, c)));
+        }
+        Ok((rebuilt, island))
+    }
+
+    /// The faces the curve touches: with a piece, or with a curve point at a vertex or on an edge
+    /// of theirs (which splits their boundary or makes a corner a curve corner, though no piece
+    /// runs inside them).
+    fn touched(&self) -> Vec<bool> {
+        let mut touched: Vec<bool> = self.pieces.iter().map(|list| !list.is_empty()).collect();
+        for &v in self.registry.by_vertex.keys() {
+            for &(f, _) in self
+                .mesh_geom
+                .vertex_faces
+                .get(v as usize)
+                .map_or(&[][..], |l| l)
+            {
+                touched[f] = true;
             }
         }
-    }
-
-    // (3) Arrangements, face by face: untouched faces stay as they are.
-    let mut touched = vec![false; mesh_geom.faces.len()];
-    for (f, list) in pieces.iter().enumerate() {
-        if !list.is_empty() {
-            touched[f] = true;
+        for key in self.registry.by_edge.keys() {
+            for &(f, _) in self.mesh_geom.edge_faces(*key) {
+                touched[f] = true;
+            }
         }
+        touched
     }
-    for &v in registry.by_vertex.keys() {
-        for &(f, _) in mesh_geom
-            .vertex_faces
-            .get(v as usize)
-            .map_or(&[][..], |l| l)
-        {
-            touched[f] = true;
-        }
-    }
-    for key in registry.by_edge.keys() {
-        for &(f, _) in mesh_geom.edge_faces(*key) {
-            touched[f] = true;
-        }
-    }
-    let mut rebuilt: Vec<corners::Rebuilt> = Vec::with_capacity(mesh_geom.faces.len());
-    let mut island = vec![false; n_samples];
-    for (f, face) in mesh_geom.faces.iter().enumerate() {
-        if !touched[f] {
-            rebuilt.push(corners::Rebuilt::Untouched(f));
-            continue;
-        }
-        let input = arrangement::FaceInput {
-            face: f,
-            geom: face,
-            pieces: &pieces[f],
-            points: &registry,
-            crossings: &crossings,
-            eps,
-        };
-        let out = arrangement::build(&input)?;
-        for k in out.island_samples {
-            island[k] = true;
-        }
-        rebuilt.extend(out.faces.into_iter().map(|c| corners::Rebuilt::Cut(f, c)));
-    }
-    for (s, flag) in samples.iter_mut().zip(island) {
-        s.island = flag;
-    }
-
-    // (4) Corner sources, offsets and locations.
-    let (cut, face_origin, corner_locations) =
-        corners::resolve(rebuilt, &mesh_geom, &registry, &samples, n_samples)?;
-    cut.validate()?;
-    Ok(Cut {
-        mesh: cut,
-        face_origin,
-        corner_locations,
-        samples,
-        crossings,
-        tolerance: eps,
-    })
 }
 
 /// Where a surface point `p` of face `f` (in fan triangle `tri` at `bary`) lies: at a vertex of

@@ -21,7 +21,8 @@
 //! same knot — closed or a loop on one intersection — is given at least three segments so that no
 //! segment doubles back on the one before it.
 
-use crate::analysis::{checked_spline, polygon_length, SplineFault, Topology};
+use crate::analysis::{checked_spline, Curve, SplineFault, Topology};
+use curvenet_geom::CubicBezier;
 use curvenet_model::Curvenet;
 use glam::{DVec3, Vec3};
 use std::ops::Range;
@@ -126,7 +127,7 @@ impl Sampling {
             .map(|s| {
                 beziers
                     .get(s.spline)
-                    .map(|b| eval(b, s.t))
+                    .map(|b| b.eval(s.t))
                     .ok_or(SamplingError::MissingSpline { spline: s.spline })
             })
             .collect()
@@ -169,7 +170,7 @@ pub fn sample(
     for (s, b) in beziers.iter().enumerate() {
         let n = segment_count(
             curvenet.samples_per_spline,
-            polygon_length(b),
+            b.control_polygon_length(),
             mean_edge_length,
         )
         .map_err(|e| match e {
@@ -181,7 +182,40 @@ pub fn sample(
         })?;
         segments_per_spline.push(n);
     }
-    // A curve that comes back to its first knot needs three segments not to fold onto itself.
+    fold_free_loops(topology, &mut segments_per_spline)?;
+
+    let mut params: Vec<Vec<f64>> = Vec::with_capacity(beziers.len());
+    for (s, b) in beziers.iter().enumerate() {
+        let n = segments_per_spline[s];
+        params.push(
+            arc_length_parameters(b, n).ok_or(SamplingError::ZeroLengthSpline { spline: s })?,
+        );
+    }
+
+    let mut curves = Vec::with_capacity(topology.curves.len());
+    let mut first = 0;
+    for (c, curve) in topology.curves.iter().enumerate() {
+        let samples = curve_samples(curvenet, c, curve, &params)?;
+        let len = samples.len();
+        curves.push(CurveSamples {
+            samples,
+            closed: curve.is_closed(),
+            first,
+        });
+        first += len;
+    }
+    Ok(Sampling {
+        segments_per_spline,
+        curves,
+    })
+}
+
+/// Gives a curve that comes back to its first knot at least three segments, so that none folds
+/// onto the one before it: one more to each of its splines in turn.
+fn fold_free_loops(
+    topology: &Topology,
+    segments_per_spline: &mut [usize],
+) -> Result<(), SamplingError> {
     for (c, curve) in topology.curves.iter().enumerate() {
         if curve.start_knot != curve.end_knot {
             continue;
@@ -204,73 +238,63 @@ pub fn sample(
             i += 1;
         }
     }
+    Ok(())
+}
 
-    let mut params: Vec<Vec<f64>> = Vec::with_capacity(beziers.len());
-    for (s, b) in beziers.iter().enumerate() {
-        let n = segments_per_spline[s];
-        params.push(
-            arc_length_parameters(b, n).ok_or(SamplingError::ZeroLengthSpline { spline: s })?,
-        );
+/// The samples of curve `c` in walking order, from each spline's parameters `params`.
+fn curve_samples(
+    curvenet: &Curvenet,
+    c: usize,
+    curve: &Curve,
+    params: &[Vec<f64>],
+) -> Result<Vec<Sample>, SamplingError> {
+    if curve.splines.is_empty() {
+        return Err(SamplingError::EmptyCurve { curve: c });
     }
-
-    let mut curves = Vec::with_capacity(topology.curves.len());
-    let mut first = 0;
-    for (c, curve) in topology.curves.iter().enumerate() {
-        if curve.splines.is_empty() {
-            return Err(SamplingError::EmptyCurve { curve: c });
-        }
-        let mut samples = Vec::new();
-        for (k, u) in curve.splines.iter().enumerate() {
-            let ts = params
-                .get(u.spline)
-                .ok_or(SamplingError::MissingSpline { spline: u.spline })?;
-            let ids = curvenet
-                .splines
-                .get(u.spline)
-                .ok_or(SamplingError::MissingSpline { spline: u.spline })?;
-            let (a, b) = crate::analysis::spline_ends(curvenet.basis, *ids);
-            let last = ts.len().saturating_sub(1);
-            let ordered: Box<dyn Iterator<Item = (usize, &f64)>> = if u.reversed {
-                Box::new(ts.iter().enumerate().rev())
+    let mut samples = Vec::new();
+    for (k, u) in curve.splines.iter().enumerate() {
+        let ts = params
+            .get(u.spline)
+            .ok_or(SamplingError::MissingSpline { spline: u.spline })?;
+        let ids = curvenet
+            .splines
+            .get(u.spline)
+            .ok_or(SamplingError::MissingSpline { spline: u.spline })?;
+        let (a, b) = crate::analysis::spline_ends(curvenet.basis, *ids);
+        let last = ts.len().saturating_sub(1);
+        let ordered: Box<dyn Iterator<Item = (usize, &f64)>> = if u.reversed {
+            Box::new(ts.iter().enumerate().rev())
+        } else {
+            Box::new(ts.iter().enumerate())
+        };
+        // Each spline after the first starts on the knot the previous one ended on.
+        for (j, &t) in ordered.skip(usize::from(k > 0)) {
+            let knot = if j == 0 {
+                Some(a)
+            } else if j == last {
+                Some(b)
             } else {
-                Box::new(ts.iter().enumerate())
+                None
             };
-            // Each spline after the first starts on the knot the previous one ended on.
-            for (j, &t) in ordered.skip(usize::from(k > 0)) {
-                let knot = if j == 0 {
-                    Some(a)
-                } else if j == last {
-                    Some(b)
-                } else {
-                    None
-                };
-                samples.push(Sample {
-                    spline: u.spline,
-                    t,
-                    knot,
-                });
-            }
+            samples.push(Sample {
+                spline: u.spline,
+                t,
+                knot,
+            });
         }
-        let closed = curve.is_closed();
-        if closed {
-            samples.pop();
-        }
-        let len = samples.len();
-        curves.push(CurveSamples {
-            samples,
-            closed,
-            first,
-        });
-        first += len;
     }
-    Ok(Sampling {
-        segments_per_spline,
-        curves,
-    })
+    // A closed curve's last sample is its first.
+    if curve.is_closed() {
+        samples.pop();
+    }
+    Ok(samples)
 }
 
 /// Every spline's Bézier over `points`, checked ([`checked_spline`]).
-fn checked_beziers(curvenet: &Curvenet, points: &[Vec3]) -> Result<Vec<[DVec3; 4]>, SamplingError> {
+fn checked_beziers(
+    curvenet: &Curvenet,
+    points: &[Vec3],
+) -> Result<Vec<CubicBezier<DVec3>>, SamplingError> {
     (0..curvenet.splines.len())
         .map(|s| {
             checked_spline(curvenet, points, s).map_err(|fault| match fault {
@@ -285,15 +309,8 @@ fn checked_beziers(curvenet: &Curvenet, points: &[Vec3]) -> Result<Vec<[DVec3; 4
         .collect()
 }
 
-pub(crate) fn eval(b: &[DVec3; 4], t: f64) -> DVec3 {
-    let s = 1.0 - t;
-    b[0] * (s * s * s) + b[1] * (3.0 * s * s * t) + b[2] * (3.0 * s * t * t) + b[3] * (t * t * t)
-}
-
-fn speed(b: &[DVec3; 4], t: f64) -> f64 {
-    let s = 1.0 - t;
-    ((b[1] - b[0]) * (3.0 * s * s) + (b[2] - b[1]) * (6.0 * s * t) + (b[3] - b[2]) * (3.0 * t * t))
-        .length()
+fn speed(b: &CubicBezier<DVec3>, t: f64) -> f64 {
+    b.derivative(t).length()
 }
 
 /// Five-point Gauss–Legendre nodes and weights on [-1, 1]. The speed of a cubic is the square root
@@ -307,7 +324,7 @@ const GAUSS5: [(f64, f64); 5] = [
 ];
 
 /// Arc length of `b` between parameters `a` and `c`.
-fn arc(b: &[DVec3; 4], a: f64, c: f64) -> f64 {
+fn arc(b: &CubicBezier<DVec3>, a: f64, c: f64) -> f64 {
     let (mid, half) = (0.5 * (a + c), 0.5 * (c - a));
     half * GAUSS5
         .iter()
@@ -317,7 +334,7 @@ fn arc(b: &[DVec3; 4], a: f64, c: f64) -> f64 {
 
 /// Parameters of `n + 1` samples at equal arc length along `b`, from 0 to 1 inclusive. `None` when
 /// the spline has no arc length.
-fn arc_length_parameters(b: &[DVec3; 4], n: usize) -> Option<Vec<f64>> {
+fn arc_length_parameters(b: &CubicBezier<DVec3>, n: usize) -> Option<Vec<f64>> {
     // Uniform refinement in parameter; each interval's length by quadrature.
     let m = 8 * n + 16;
     let step = 1.0 / m as f64;

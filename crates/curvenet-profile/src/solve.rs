@@ -383,51 +383,16 @@ impl ProfileSolver {
         let t0 = Instant::now();
         let rhs = &mut ws.gradients;
         rhs.fill([0.0; 9]);
-        for (c, fc) in f_c.iter().enumerate() {
-            let fc = fc.to_cols_array();
-            for (r, val) in self.coupling_of(c) {
-                let row = &mut rhs[r];
-                for (x, f) in row.iter_mut().zip(&fc) {
-                    *x -= val * f;
-                }
-            }
-        }
+        self.subtract_coupling9(f_c, rhs);
         let t1 = Instant::now();
         self.solve9(rhs, &mut ws.lanes)?;
         ws.stats.harmonic_solve = t1.elapsed();
 
-        let unknown_gradient = |row: usize| DMat3::from_cols_array(&rhs[row]);
-        let constraint_value = |a: usize, b: usize, t: f64| f_c[a] * (1.0 - t) + f_c[b] * t;
-        for (f, w) in self.face_starts.windows(2).enumerate() {
-            let mut sum = DMat3::ZERO;
-            for s in &self.sources[w[0]..w[1]] {
-                sum += match *s {
-                    Source::Unknown(u) => unknown_gradient(u),
-                    Source::Held => DMat3::IDENTITY,
-                    Source::Constraint { a, b, t } => constraint_value(a, b, t),
-                };
-            }
-            ws.face_gradients[f] = sum * (1.0 / (w[1] - w[0]) as f64);
-        }
+        self.face_gradients(f_c, rhs, &mut ws.face_gradients);
         for (slot, o) in ws.offset_gradients.iter_mut().zip(&self.offsets) {
-            *slot = constraint_value(o.a, o.b, o.t);
+            *slot = between(f_c, o.a, o.b, o.t);
         }
-        for (v, role) in self.roles.iter().enumerate() {
-            ws.vertex_gradients[v] = match *role {
-                VertexRole::Unknown(u) => unknown_gradient(u),
-                VertexRole::Held => DMat3::IDENTITY,
-                VertexRole::Curve => {
-                    let hs = &self.curve_corners[self.curve_starts[v]..self.curve_starts[v + 1]];
-                    let mut sum = DMat3::ZERO;
-                    for &h in hs {
-                        if let Source::Constraint { a, b, t } = self.sources[h] {
-                            sum += constraint_value(a, b, t);
-                        }
-                    }
-                    sum * (1.0 / hs.len().max(1) as f64)
-                }
-            };
-        }
+        self.vertex_gradients(f_c, rhs, &mut ws.vertex_gradients);
         ws.harmonic_done = true;
         ws.stats.harmonic = t0.elapsed();
         Ok(())
@@ -452,31 +417,120 @@ impl ProfileSolver {
             return Err(SolveError::NonFiniteInput { what: "x_c", index });
         }
         let (corner_rest, vertex_rest) = match rest {
-            Some(r) => {
-                check_input("rest corners", r.corners.len(), self.num_corners())?;
-                check_input("rest vertices", r.vertices.len(), self.num_vertices)?;
-                if let Some(index) = r.corners.iter().position(|p| !p.is_finite()) {
-                    return Err(SolveError::NonFiniteInput {
-                        what: "rest corners",
-                        index,
-                    });
-                }
-                if let Some(index) = r.vertices.iter().position(|p| !p.is_finite()) {
-                    return Err(SolveError::NonFiniteInput {
-                        what: "rest vertices",
-                        index,
-                    });
-                }
-                (r.corners, r.vertices)
-            }
+            Some(r) => self.checked_rest(r)?,
             None => (&self.corner_rest[..], &self.vertex_rest[..]),
         };
         let projection = rest.is_none();
         let t0 = Instant::now();
         let rhs = &mut ws.coordinates;
         rhs.fill([0.0; 3]);
+        // −VᵀL_h(C x_c + Δ − y_h) in three parts: −B x_c, +VᵀL_h y_h and −VᵀL_hΔ.
+        self.subtract_coupling3(x_c, rhs);
+        self.add_rest_polygons(&ws.face_gradients, corner_rest, projection, rhs);
+        self.offset_values(
+            &ws.offset_gradients,
+            corner_rest,
+            projection,
+            &mut ws.offset_values,
+        );
+        self.subtract_offsets(&ws.offset_values, rhs);
+        let t1 = Instant::now();
+        self.solve3(rhs, &mut ws.lanes)?;
+        ws.stats.poisson_solve = t1.elapsed();
 
-        // −B x_c: the constraint side of −VᵀL(C x_c − y_h).
+        self.positions(x_c, vertex_rest, rhs, &ws.offset_values, &mut ws.positions);
+        ws.stats.poisson = t0.elapsed();
+        Ok(())
+    }
+
+    /// One frame: [`ProfileSolver::harmonic`] then [`ProfileSolver::poisson`]. The deformed
+    /// vertices are in [`FrameWorkspace::positions`].
+    pub fn deform(
+        &self,
+        f_c: &[DMat3],
+        x_c: &[DVec3],
+        rest: Option<RestGeometry<'_>>,
+        ws: &mut FrameWorkspace,
+    ) -> Result<(), SolveError> {
+        self.harmonic(f_c, ws)?;
+        self.poisson(x_c, rest, ws)
+    }
+}
+
+/// The phases of the per-frame steps ([`ProfileSolver::harmonic`], [`ProfileSolver::poisson`]).
+impl ProfileSolver {
+    /// rhs −= B f_c, nine entries a row (the columns of each f_c, as `to_cols_array` lays them).
+    fn subtract_coupling9(&self, f_c: &[DMat3], rhs: &mut [[f64; 9]]) {
+        for (c, fc) in f_c.iter().enumerate() {
+            let fc = fc.to_cols_array();
+            for (r, val) in self.coupling_of(c) {
+                let row = &mut rhs[r];
+                for (x, f) in row.iter_mut().zip(&fc) {
+                    *x -= val * f;
+                }
+            }
+        }
+    }
+
+    /// Each face's F_f: the plain mean of its corner values, from the solved unknowns `f_v`.
+    fn face_gradients(&self, f_c: &[DMat3], f_v: &[[f64; 9]], out: &mut [DMat3]) {
+        for (f, w) in self.face_starts.windows(2).enumerate() {
+            let mut sum = DMat3::ZERO;
+            for s in &self.sources[w[0]..w[1]] {
+                sum += match *s {
+                    Source::Unknown(u) => DMat3::from_cols_array(&f_v[u]),
+                    Source::Held => DMat3::IDENTITY,
+                    Source::Constraint { a, b, t } => between(f_c, a, b, t),
+                };
+            }
+            out[f] = sum * (1.0 / (w[1] - w[0]) as f64);
+        }
+    }
+
+    /// Each mesh vertex's gradient: its unknown's, the mean of its corners' on the curve, I held.
+    fn vertex_gradients(&self, f_c: &[DMat3], f_v: &[[f64; 9]], out: &mut [DMat3]) {
+        for (v, role) in self.roles.iter().enumerate() {
+            out[v] = match *role {
+                VertexRole::Unknown(u) => DMat3::from_cols_array(&f_v[u]),
+                VertexRole::Held => DMat3::IDENTITY,
+                VertexRole::Curve => {
+                    let hs = &self.curve_corners[self.curve_starts[v]..self.curve_starts[v + 1]];
+                    let mut sum = DMat3::ZERO;
+                    for &h in hs {
+                        if let Source::Constraint { a, b, t } = self.sources[h] {
+                            sum += between(f_c, a, b, t);
+                        }
+                    }
+                    sum * (1.0 / hs.len().max(1) as f64)
+                }
+            };
+        }
+    }
+
+    /// A frame's own rest pose, checked: one finite position per corner and per vertex.
+    fn checked_rest<'r>(
+        &self,
+        r: RestGeometry<'r>,
+    ) -> Result<(&'r [DVec3], &'r [DVec3]), SolveError> {
+        check_input("rest corners", r.corners.len(), self.num_corners())?;
+        check_input("rest vertices", r.vertices.len(), self.num_vertices)?;
+        if let Some(index) = r.corners.iter().position(|p| !p.is_finite()) {
+            return Err(SolveError::NonFiniteInput {
+                what: "rest corners",
+                index,
+            });
+        }
+        if let Some(index) = r.vertices.iter().position(|p| !p.is_finite()) {
+            return Err(SolveError::NonFiniteInput {
+                what: "rest vertices",
+                index,
+            });
+        }
+        Ok((r.corners, r.vertices))
+    }
+
+    /// rhs −= B x_c.
+    fn subtract_coupling3(&self, x_c: &[DVec3], rhs: &mut [[f64; 3]]) {
         for (c, xc) in x_c.iter().enumerate() {
             for (r, val) in self.coupling_of(c) {
                 let row = &mut rhs[r];
@@ -485,14 +539,23 @@ impl ProfileSolver {
                 row[2] -= val * xc.z;
             }
         }
-        // +VᵀL y_h, face by face; faces without unknowns contribute nothing.
-        // Row i of L_f Y_f is F_f Σ_k L_f[i][k] (x̆_k − c̆_f): the sum is fixed in the
-        // projection pose (`rest_moments`) and formed afresh for another rest pose.
+    }
+
+    /// rhs += VᵀL_h y_h, face by face; faces without unknowns contribute nothing. Row i of L_f Y_f
+    /// is F_f Σ_k L_f[i][k] (x̆_k − c̆_f): the sum is fixed in the projection pose
+    /// (`rest_moments`) and formed afresh for another rest pose (`corner_rest`).
+    fn add_rest_polygons(
+        &self,
+        face_gradients: &[DMat3],
+        corner_rest: &[DVec3],
+        projection: bool,
+        rhs: &mut [[f64; 3]],
+    ) {
         for (f, w) in self.face_starts.windows(2).enumerate() {
             if !self.face_has_unknown[f] {
                 continue;
             }
-            let ff = ws.face_gradients[f];
+            let ff = face_gradients[f];
             let lf = &self.lap[self.lap_starts[f]..self.lap_starts[f + 1]];
             let xs = &corner_rest[w[0]..w[1]];
             let centre = if projection {
@@ -514,25 +577,33 @@ impl ProfileSolver {
                 row[2] += r.z;
             }
         }
-        // Each offset corner's F·δ, δ measured again in another rest pose where its constraints'
-        // rest targets can be read; then −VᵀL_hΔ, spread over the unknowns of its face.
+    }
+
+    /// Each offset corner's F·δ, δ measured again in another rest pose where its constraints'
+    /// rest targets can be read (else the projection pose's).
+    fn offset_values(
+        &self,
+        offset_gradients: &[DMat3],
+        corner_rest: &[DVec3],
+        projection: bool,
+        out: &mut [DVec3],
+    ) {
         let read = |c: usize| {
             let h = self.representative[c];
             (h != usize::MAX).then(|| corner_rest[h])
         };
-        for ((slot, o), f) in ws
-            .offset_values
-            .iter_mut()
-            .zip(&self.offsets)
-            .zip(&ws.offset_gradients)
-        {
+        for ((slot, o), f) in out.iter_mut().zip(&self.offsets).zip(offset_gradients) {
             let delta = match (projection, read(o.a), read(o.b)) {
                 (false, Some(ra), Some(rb)) => corner_rest[o.corner] - ra.lerp(rb, o.t),
                 _ => o.offset,
             };
             *slot = *f * delta;
         }
-        for (o, delta) in self.offsets.iter().zip(&ws.offset_values) {
+    }
+
+    /// rhs −= VᵀL_hΔ: each offset corner's value spread over the unknowns of its face.
+    fn subtract_offsets(&self, offset_values: &[DVec3], rhs: &mut [[f64; 3]]) {
+        for (o, delta) in self.offsets.iter().zip(offset_values) {
             if !self.face_has_unknown[o.face] {
                 continue;
             }
@@ -548,46 +619,46 @@ impl ProfileSolver {
                 row[2] -= l * delta.z;
             }
         }
-        let t1 = Instant::now();
-        self.solve3(rhs, &mut ws.lanes)?;
-        ws.stats.poisson_solve = t1.elapsed();
+    }
 
-        let constraint_value = |a: usize, b: usize, t: f64| x_c[a] * (1.0 - t) + x_c[b] * t;
+    /// Each mesh vertex's position: its unknown's (`x_v`, solved), its rest position held, or on
+    /// the curve the mean of its corners' targets (offsets included).
+    fn positions(
+        &self,
+        x_c: &[DVec3],
+        vertex_rest: &[DVec3],
+        x_v: &[[f64; 3]],
+        offset_values: &[DVec3],
+        out: &mut [DVec3],
+    ) {
         for (v, role) in self.roles.iter().enumerate() {
-            ws.positions[v] = match *role {
-                VertexRole::Unknown(u) => DVec3::from_array(rhs[u]),
+            out[v] = match *role {
+                VertexRole::Unknown(u) => DVec3::from_array(x_v[u]),
                 VertexRole::Held => vertex_rest[v],
                 VertexRole::Curve => {
                     let hs = &self.curve_corners[self.curve_starts[v]..self.curve_starts[v + 1]];
                     let mut sum = DVec3::ZERO;
                     for &h in hs {
                         if let Source::Constraint { a, b, t } = self.sources[h] {
-                            sum += constraint_value(a, b, t);
+                            sum += between(x_c, a, b, t);
                         }
                         if self.offset_of[h] != usize::MAX {
-                            sum += ws.offset_values[self.offset_of[h]];
+                            sum += offset_values[self.offset_of[h]];
                         }
                     }
                     sum / hs.len().max(1) as f64
                 }
             };
         }
-        ws.stats.poisson = t0.elapsed();
-        Ok(())
     }
+}
 
-    /// One frame: [`ProfileSolver::harmonic`] then [`ProfileSolver::poisson`]. The deformed
-    /// vertices are in [`FrameWorkspace::positions`].
-    pub fn deform(
-        &self,
-        f_c: &[DMat3],
-        x_c: &[DVec3],
-        rest: Option<RestGeometry<'_>>,
-        ws: &mut FrameWorkspace,
-    ) -> Result<(), SolveError> {
-        self.harmonic(f_c, ws)?;
-        self.poisson(x_c, rest, ws)
-    }
+/// A constraint corner's value between constraints `a` and `b`: (1 − t)·v_a + t·v_b.
+fn between<T>(v: &[T], a: usize, b: usize, t: f64) -> T
+where
+    T: Copy + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T>,
+{
+    v[a] * (1.0 - t) + v[b] * t
 }
 
 /// Σ_k L_f[i][k] (x_k − centre) for corner i of a face with corners `xs` and row-major L_f.

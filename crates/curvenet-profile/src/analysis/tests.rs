@@ -210,8 +210,8 @@ fn catmull_rom_knots_are_the_middle_points() {
     assert_eq!(t.curves.len(), 1);
     assert_eq!((t.curves[0].start_knot, t.curves[0].end_knot), (1, 4));
     let b = spline_bezier(&cn, &cn.points, 1).unwrap();
-    assert_eq!(b[0], glam::DVec3::new(2.0, 0.0, 0.0));
-    assert_eq!(b[3], glam::DVec3::new(3.0, 0.0, 0.0));
+    assert_eq!(b.0[0], glam::DVec3::new(2.0, 0.0, 0.0));
+    assert_eq!(b.0[3], glam::DVec3::new(3.0, 0.0, 0.0));
 }
 
 #[test]

@@ -158,47 +158,60 @@ fn segment_distance(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> f64 {
         .min(point(d, a, b))
 }
 
+/// An inner curve piece: its from and to nodes, and the piece.
+type Seg = (usize, usize, Piece);
+
 /// Rebuilds one touched face into cut faces.
 pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
-    let geom = input.geom;
-    let eps = input.eps;
     let mut g = Graph {
         input,
         nodes: Vec::new(),
         index: HashMap::new(),
     };
-
-    // The boundary ring, counter-clockwise, split at the curve points on its edges.
-    let mut ring = Vec::new();
-    for k in 0..geom.len() {
-        let (u, v) = geom.edge_verts(k);
-        ring.push(g.add(Key::Vertex(u), geom.p3[k]));
-        let key = edge_key(u, v);
-        let Some(ids) = input.points.by_edge.get(&key) else {
-            continue;
-        };
-        let mut along = Vec::with_capacity(ids.len());
-        for &id in ids {
-            let p = input.points.get(id);
-            let SurfaceLocation::Edge { s, .. } = p.location else {
-                return Err(g.err("an edge point not on an edge"));
-            };
-            let mu = if key.0 == u { s } else { 1.0 - s };
-            along.push((mu, id, p.position));
-        }
-        along.sort_by(|p, q| p.0.total_cmp(&q.0));
-        for pair in along.windows(2) {
-            if let [(_, _, x), (_, _, y)] = pair {
-                if (*x - *y).length() <= eps {
-                    return Err(g.unsupported("two curve points on one mesh edge coincide", None));
-                }
-            }
-        }
-        for (_, id, p) in along {
-            ring.push(g.add(Key::Point(id), p));
-        }
-    }
+    let ring = g.boundary_ring()?;
     let boundary_nodes = g.nodes.len();
+    let (mut halves, ring_half) = ring_halves(&ring);
+    let segs = g.mark_along(&mut halves, &ring_half)?;
+    if segs.is_empty() {
+        // Nothing inside: the face is its own ring, no plane needed.
+        return Ok(FaceOutput {
+            // The ring's halfedges come first, in order.
+            faces: vec![corners(&g, &halves, &(0..ring.len()).collect::<Vec<_>>())],
+            island_samples: Vec::new(),
+        });
+    }
+
+    // The rest happens in the face's plane.
+    let sample = segs
+        .iter()
+        .find_map(|(_, _, p)| Graph::end_sample(p.from).or(Graph::end_sample(p.to)))
+        .unwrap_or(0);
+    let frame = input.geom.cuttable(input.face, sample)?;
+    let p2: Vec<DVec2> = g.nodes.iter().map(|n| frame.to2(n.p3)).collect();
+    g.check_lengths(&segs, &p2)?;
+    let (kept, mut island_samples) = without_islands(segs, boundary_nodes, g.nodes.len());
+    g.check_meetings(&kept, &p2)?;
+    push_inner(&mut halves, kept);
+    let outgoing = g.outgoing(&halves, &p2)?;
+    let next = g.next_clockwise(&halves, &outgoing, &p2)?;
+    let (faces, total_area) = g.cycles(&halves, &next, &p2)?;
+
+    // The cut faces must tile the face.
+    let eps = input.eps;
+    let input_area = area_of(input.geom, &frame);
+    if (total_area - input_area).abs() > 1e-9 * input_area.abs().max(eps * eps) {
+        return Err(g.err("the rebuilt faces do not tile the input face"));
+    }
+    island_samples.sort_unstable();
+    island_samples.dedup();
+    Ok(FaceOutput {
+        faces,
+        island_samples,
+    })
+}
+
+/// The boundary ring's halfedges, in ring order, and each one's index by its (from, to) nodes.
+fn ring_halves(ring: &[usize]) -> (Vec<Half>, HashMap<(usize, usize), usize>) {
     let mut halves: Vec<Half> = Vec::new();
     let mut ring_half: HashMap<(usize, usize), usize> = HashMap::new();
     for (i, &from) in ring.iter().enumerate() {
@@ -210,78 +223,17 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
             kind: Kind::Boundary,
         });
     }
+    (halves, ring_half)
+}
 
-    // Pieces along the boundary mark it; the rest are the face's inner curve pieces.
-    let mut segs: Vec<(usize, usize, Piece)> = Vec::new();
-    for piece in input.pieces {
-        let from = g.end_node(piece.from);
-        let to = g.end_node(piece.to);
-        let sample = Graph::end_sample(piece.from).or(Graph::end_sample(piece.to));
-        if from == to {
-            return Err(g.unsupported("a curve piece shorter than the snapping tolerance", sample));
-        }
-        if piece.along {
-            let (h, kind) = if let Some(&h) = ring_half.get(&(from, to)) {
-                let kind = Kind::Curve {
-                    origin: piece.from,
-                    dest: piece.to,
-                    side: 0,
-                    twin: None,
-                };
-                (h, kind)
-            } else if let Some(&h) = ring_half.get(&(to, from)) {
-                let kind = Kind::Curve {
-                    origin: piece.to,
-                    dest: piece.from,
-                    side: 1,
-                    twin: None,
-                };
-                (h, kind)
-            } else {
-                return Err(g.unsupported(
-                    "two curves cross or touch away from a shared knot (on a mesh edge)",
-                    sample,
-                ));
-            };
-            let half = &mut halves[h];
-            if matches!(half.kind, Kind::Curve { .. }) {
-                return Err(g.unsupported("two curve pieces overlap (on a mesh edge)", sample));
-            }
-            half.kind = kind;
-            continue;
-        }
-        segs.push((from, to, *piece));
-    }
-    if segs.is_empty() {
-        // Nothing inside: the face is its own ring, no plane needed.
-        return Ok(FaceOutput {
-            // The ring's halfedges come first, in order.
-            faces: vec![corners(&g, &halves, &(0..ring.len()).collect::<Vec<_>>())],
-            island_samples: Vec::new(),
-        });
-    }
-    let sample = segs
-        .iter()
-        .find_map(|(_, _, p)| Graph::end_sample(p.from).or(Graph::end_sample(p.to)))
-        .unwrap_or(0);
-    let frame = geom.cuttable(input.face, sample)?;
-    let p2: Vec<DVec2> = g.nodes.iter().map(|n| frame.to2(n.p3)).collect();
-    let at2 = |i: usize| p2[i];
-    for &(from, to, piece) in &segs {
-        if (at2(from) - at2(to)).length() <= eps {
-            return Err(g.unsupported(
-                "a curve piece shorter than the snapping tolerance",
-                Graph::end_sample(piece.from).or(Graph::end_sample(piece.to)),
-            ));
-        }
-    }
-
-    // Islands: inner pieces connected to no boundary node.
-    let mut parts = UnionFind::new(g.nodes.len());
+/// Splits off the islands, the inner pieces connected to no boundary node (the first
+/// `boundary_nodes` of `nodes`): the pieces kept, and the samples of those removed.
+fn without_islands(segs: Vec<Seg>, boundary_nodes: usize, nodes: usize) -> (Vec<Seg>, Vec<usize>) {
+    let mut parts = UnionFind::new(nodes);
     for &(a, b, _) in &segs {
         parts.union(a, b);
     }
-    let mut anchored = vec![false; g.nodes.len()];
+    let mut anchored = vec![false; nodes];
     for i in 0..boundary_nodes {
         anchored[parts.find(i)] = true;
     }
@@ -295,22 +247,11 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
             island_samples.extend(Graph::end_sample(piece.to));
         }
     }
+    (kept, island_samples)
+}
 
-    // Inner pieces may only meet at shared nodes.
-    for (i, &(a, b, p)) in kept.iter().enumerate() {
-        for &(c, d, _) in kept.iter().skip(i + 1) {
-            let shared = [a, b].iter().filter(|x| **x == c || **x == d).count();
-            let sample = Graph::end_sample(p.from).or(Graph::end_sample(p.to));
-            if shared == 0 && segment_distance(at2(a), at2(b), at2(c), at2(d)) <= eps {
-                return Err(
-                    g.unsupported("two curves cross or touch away from a shared knot", sample)
-                );
-            }
-            if shared == 2 {
-                return Err(g.unsupported("two curve pieces overlap", sample));
-            }
-        }
-    }
+/// Each inner piece as two twin curve halfedges, left side first.
+fn push_inner(halves: &mut Vec<Half>, kept: Vec<Seg>) {
     for (from, to, piece) in kept {
         let i = halves.len();
         halves.push(Half {
@@ -334,94 +275,230 @@ pub(super) fn build(input: &FaceInput<'_>) -> Result<FaceOutput, CutError> {
             },
         });
     }
+}
 
-    // Outgoing halfedges per node with their angles; two leaving in one direction overlap.
-    let mut outgoing: Vec<Vec<(usize, f64)>> = vec![Vec::new(); g.nodes.len()];
-    for (h, half) in halves.iter().enumerate() {
-        let d = at2(half.to) - at2(half.from);
-        outgoing[half.from].push((h, d.y.atan2(d.x)));
+impl Graph<'_> {
+    /// The boundary ring's nodes, counter-clockwise, split at the curve points on its edges.
+    fn boundary_ring(&mut self) -> Result<Vec<usize>, CutError> {
+        let (geom, points) = (self.input.geom, self.input.points);
+        let mut ring = Vec::new();
+        for k in 0..geom.len() {
+            let (u, v) = geom.edge_verts(k);
+            ring.push(self.add(Key::Vertex(u), geom.p3[k]));
+            let key = edge_key(u, v);
+            let Some(ids) = points.by_edge.get(&key) else {
+                continue;
+            };
+            let mut along = Vec::with_capacity(ids.len());
+            for &id in ids {
+                let p = points.get(id);
+                let SurfaceLocation::Edge { s, .. } = p.location else {
+                    return Err(self.err("an edge point not on an edge"));
+                };
+                let mu = if key.0 == u { s } else { 1.0 - s };
+                along.push((mu, id, p.position));
+            }
+            along.sort_by(|p, q| p.0.total_cmp(&q.0));
+            for pair in along.windows(2) {
+                if let [(_, _, x), (_, _, y)] = pair {
+                    if (*x - *y).length() <= self.input.eps {
+                        return Err(
+                            self.unsupported("two curve points on one mesh edge coincide", None)
+                        );
+                    }
+                }
+            }
+            for (_, id, p) in along {
+                ring.push(self.add(Key::Point(id), p));
+            }
+        }
+        Ok(ring)
     }
-    for list in &mut outgoing {
-        list.sort_by(|p, q| p.1.total_cmp(&q.1));
-        let m = list.len();
-        for j in 0..m {
-            let (p, q) = (list[j], list[(j + 1) % m]);
-            if m > 1 && (q.1 - p.1).rem_euclid(TAU) <= 1e-9 {
+
+    /// Marks the boundary stretches the pieces along it cover as curve; returns the other, inner
+    /// pieces.
+    fn mark_along(
+        &mut self,
+        halves: &mut [Half],
+        ring_half: &HashMap<(usize, usize), usize>,
+    ) -> Result<Vec<Seg>, CutError> {
+        let mut segs = Vec::new();
+        for piece in self.input.pieces {
+            let from = self.end_node(piece.from);
+            let to = self.end_node(piece.to);
+            let sample = Graph::end_sample(piece.from).or(Graph::end_sample(piece.to));
+            if from == to {
                 return Err(
-                    g.unsupported("a curve piece overlaps a face edge or another piece", None)
+                    self.unsupported("a curve piece shorter than the snapping tolerance", sample)
                 );
             }
-        }
-    }
-    // next = first clockwise from the way back.
-    let mut next = vec![usize::MAX; halves.len()];
-    for (h, half) in halves.iter().enumerate() {
-        let back = at2(half.from) - at2(half.to);
-        let reference = back.y.atan2(back.x);
-        let twin = match half.kind {
-            Kind::Curve { twin, .. } => twin,
-            Kind::Boundary => None,
-        };
-        let mut best: Option<(usize, f64)> = None;
-        for &(o, angle) in &outgoing[half.to] {
-            let mut cw = (reference - angle).rem_euclid(TAU);
-            if Some(o) == twin || cw <= 0.0 {
-                cw = TAU;
+            if !piece.along {
+                segs.push((from, to, *piece));
+                continue;
             }
-            if best.is_none_or(|(_, c)| cw < c) {
-                best = Some((o, cw));
+            // The face lies left of a stretch run in the curve's direction, right of one run
+            // against it.
+            let (h, kind) = if let Some(&h) = ring_half.get(&(from, to)) {
+                let kind = Kind::Curve {
+                    origin: piece.from,
+                    dest: piece.to,
+                    side: 0,
+                    twin: None,
+                };
+                (h, kind)
+            } else if let Some(&h) = ring_half.get(&(to, from)) {
+                let kind = Kind::Curve {
+                    origin: piece.to,
+                    dest: piece.from,
+                    side: 1,
+                    twin: None,
+                };
+                (h, kind)
+            } else {
+                return Err(self.unsupported(
+                    "two curves cross or touch away from a shared knot (on a mesh edge)",
+                    sample,
+                ));
+            };
+            let half = &mut halves[h];
+            if matches!(half.kind, Kind::Curve { .. }) {
+                return Err(self.unsupported("two curve pieces overlap (on a mesh edge)", sample));
             }
+            half.kind = kind;
         }
-        let (o, _) = best.ok_or(g.err("a node without outgoing halfedges"))?;
-        next[h] = o;
+        Ok(segs)
     }
 
-    // Cycles into cut faces.
-    let mut seen = vec![false; halves.len()];
-    let mut faces = Vec::new();
-    let mut total_area = 0.0;
-    for start in 0..halves.len() {
-        if seen[start] {
-            continue;
-        }
-        let mut cycle = Vec::new();
-        let mut h = start;
-        loop {
-            if seen[h] {
-                return Err(g.err("halfedges do not close into cycles"));
-            }
-            seen[h] = true;
-            cycle.push(h);
-            h = next[h];
-            if h == start {
-                break;
+    /// Refuses an inner piece shorter than ε in the plane.
+    fn check_lengths(&self, segs: &[Seg], p2: &[DVec2]) -> Result<(), CutError> {
+        for &(from, to, piece) in segs {
+            if (p2[from] - p2[to]).length() <= self.input.eps {
+                return Err(self.unsupported(
+                    "a curve piece shorter than the snapping tolerance",
+                    Graph::end_sample(piece.from).or(Graph::end_sample(piece.to)),
+                ));
             }
         }
-        if cycle.len() < 3 {
-            return Err(g.err("a rebuilt face has fewer than three corners"));
-        }
-        let mut area = 0.0;
-        for &h in &cycle {
-            let half = &halves[h];
-            area += 0.5 * at2(half.from).perp_dot(at2(half.to));
-        }
-        if area <= eps * eps {
-            return Err(g.err("a rebuilt face has no positive area"));
-        }
-        total_area += area;
-        faces.push(corners(&g, &halves, &cycle));
+        Ok(())
     }
-    // The cut faces must tile the face.
-    let input_area = area_of(geom, &frame);
-    if (total_area - input_area).abs() > 1e-9 * input_area.abs().max(eps * eps) {
-        return Err(g.err("the rebuilt faces do not tile the input face"));
+
+    /// Inner pieces may only meet at shared nodes.
+    fn check_meetings(&self, kept: &[Seg], p2: &[DVec2]) -> Result<(), CutError> {
+        let eps = self.input.eps;
+        for (i, &(a, b, p)) in kept.iter().enumerate() {
+            for &(c, d, _) in kept.iter().skip(i + 1) {
+                let shared = [a, b].iter().filter(|x| **x == c || **x == d).count();
+                let sample = Graph::end_sample(p.from).or(Graph::end_sample(p.to));
+                if shared == 0 && segment_distance(p2[a], p2[b], p2[c], p2[d]) <= eps {
+                    return Err(self
+                        .unsupported("two curves cross or touch away from a shared knot", sample));
+                }
+                if shared == 2 {
+                    return Err(self.unsupported("two curve pieces overlap", sample));
+                }
+            }
+        }
+        Ok(())
     }
-    island_samples.sort_unstable();
-    island_samples.dedup();
-    Ok(FaceOutput {
-        faces,
-        island_samples,
-    })
+
+    /// The halfedges leaving each node with their angles, by angle; two leaving in one direction
+    /// overlap.
+    fn outgoing(&self, halves: &[Half], p2: &[DVec2]) -> Result<Vec<Vec<(usize, f64)>>, CutError> {
+        let mut outgoing: Vec<Vec<(usize, f64)>> = vec![Vec::new(); self.nodes.len()];
+        for (h, half) in halves.iter().enumerate() {
+            let d = p2[half.to] - p2[half.from];
+            outgoing[half.from].push((h, d.y.atan2(d.x)));
+        }
+        for list in &mut outgoing {
+            list.sort_by(|p, q| p.1.total_cmp(&q.1));
+            let m = list.len();
+            for j in 0..m {
+                let (p, q) = (list[j], list[(j + 1) % m]);
+                if m > 1 && (q.1 - p.1).rem_euclid(TAU) <= 1e-9 {
+                    return Err(self
+                        .unsupported("a curve piece overlaps a face edge or another piece", None));
+                }
+            }
+        }
+        Ok(outgoing)
+    }
+
+    /// Each halfedge's successor in its cut face: the first halfedge clockwise from the way back
+    /// (never the twin, which would only undo the step).
+    fn next_clockwise(
+        &self,
+        halves: &[Half],
+        outgoing: &[Vec<(usize, f64)>],
+        p2: &[DVec2],
+    ) -> Result<Vec<usize>, CutError> {
+        let mut next = vec![usize::MAX; halves.len()];
+        for (h, half) in halves.iter().enumerate() {
+            let back = p2[half.from] - p2[half.to];
+            let reference = back.y.atan2(back.x);
+            let twin = match half.kind {
+                Kind::Curve { twin, .. } => twin,
+                Kind::Boundary => None,
+            };
+            let mut best: Option<(usize, f64)> = None;
+            for &(o, angle) in &outgoing[half.to] {
+                let mut cw = (reference - angle).rem_euclid(TAU);
+                if Some(o) == twin || cw <= 0.0 {
+                    cw = TAU;
+                }
+                if best.is_none_or(|(_, c)| cw < c) {
+                    best = Some((o, cw));
+                }
+            }
+            let (o, _) = best.ok_or(self.err("a node without outgoing halfedges"))?;
+            next[h] = o;
+        }
+        Ok(next)
+    }
+
+    /// The cycles of `next` as cut faces, and their total area in the plane.
+    fn cycles(
+        &self,
+        halves: &[Half],
+        next: &[usize],
+        p2: &[DVec2],
+    ) -> Result<(Vec<Vec<Proto>>, f64), CutError> {
+        let eps = self.input.eps;
+        let mut seen = vec![false; halves.len()];
+        let mut faces = Vec::new();
+        let mut total_area = 0.0;
+        for start in 0..halves.len() {
+            if seen[start] {
+                continue;
+            }
+            let mut cycle = Vec::new();
+            let mut h = start;
+            loop {
+                if seen[h] {
+                    return Err(self.err("halfedges do not close into cycles"));
+                }
+                seen[h] = true;
+                cycle.push(h);
+                h = next[h];
+                if h == start {
+                    break;
+                }
+            }
+            if cycle.len() < 3 {
+                return Err(self.err("a rebuilt face has fewer than three corners"));
+            }
+            let mut area = 0.0;
+            for &h in &cycle {
+                let half = &halves[h];
+                area += 0.5 * p2[half.from].perp_dot(p2[half.to]);
+            }
+            if area <= eps * eps {
+                return Err(self.err("a rebuilt face has no positive area"));
+            }
+            total_area += area;
+            faces.push(corners(self, halves, &cycle));
+        }
+        Ok((faces, total_area))
+    }
 }
 
 fn area_of(geom: &FaceGeom, frame: &Frame) -> f64 {

@@ -21,6 +21,7 @@
 
 use crate::solve::{CornerSource, CutMesh};
 use crate::union_find::UnionFind;
+use curvenet_geom::CubicBezier;
 use curvenet_model::Curvenet;
 use glam::{DVec3, I64Vec3, Vec3};
 use std::collections::HashMap;
@@ -90,9 +91,11 @@ impl ReachField {
             // beyond every point, and one within 7/8 of it is near one.
             let spacing = (radius / 4.0).max(edge / 5.0).max(f64::EPSILON);
             for b in &part.beziers {
-                let steps = (polygon_length(b) / spacing).ceil().clamp(1.0, 1e6) as usize;
+                let steps = (b.control_polygon_length() / spacing)
+                    .ceil()
+                    .clamp(1.0, 1e6) as usize;
                 for i in 0..=steps {
-                    field.points.push(bezier(b, i as f64 / steps as f64));
+                    field.points.push(b.eval(i as f64 / steps as f64));
                     field.radii.push(radius);
                 }
             }
@@ -144,7 +147,7 @@ impl ReachField {
 
 /// A connected part of a curvenet: its splines as Béziers and half its bounding box's diagonal.
 struct Part {
-    beziers: Vec<[DVec3; 4]>,
+    beziers: Vec<CubicBezier<DVec3>>,
     half_diagonal: f64,
 }
 
@@ -159,7 +162,7 @@ fn parts(curvenet: &Curvenet) -> Vec<Part> {
         let Some(b) = crate::analysis::spline_bezier(curvenet, &curvenet.points, s) else {
             continue;
         };
-        if !b.iter().all(|p| p.is_finite()) {
+        if !b.0.iter().all(|p| p.is_finite()) {
             continue;
         }
         let (a, z) = crate::analysis::spline_ends(curvenet.basis, *ids);
@@ -168,7 +171,7 @@ fn parts(curvenet: &Curvenet) -> Vec<Part> {
     }
     let mut order: Vec<usize> = Vec::new();
     let mut of_root: HashMap<usize, usize> = HashMap::new();
-    let mut out: Vec<(Vec<[DVec3; 4]>, DVec3, DVec3)> = Vec::new();
+    let mut out: Vec<(Vec<CubicBezier<DVec3>>, DVec3, DVec3)> = Vec::new();
     for (knot, b) in splines {
         let root = sets.find(knot);
         let at = *of_root.entry(root).or_insert_with(|| {
@@ -180,7 +183,7 @@ fn parts(curvenet: &Curvenet) -> Vec<Part> {
         // The curve's own extent (a Bézier lies in its control points' hull, but handles can
         // stand well off it): sampled.
         for i in 0..=16 {
-            let p = bezier(&b, f64::from(i) / 16.0);
+            let p = b.eval(f64::from(i) / 16.0);
             *lo = lo.min(p);
             *hi = hi.max(p);
         }
@@ -192,14 +195,6 @@ fn parts(curvenet: &Curvenet) -> Vec<Part> {
             half_diagonal: 0.5 * lo.distance(hi),
         })
         .collect()
-}
-
-fn bezier(b: &[DVec3; 4], t: f64) -> DVec3 {
-    curvenet_geom::CubicBezier(*b).eval(t)
-}
-
-fn polygon_length(b: &[DVec3; 4]) -> f64 {
-    b[0].distance(b[1]) + b[1].distance(b[2]) + b[2].distance(b[3])
 }
 
 /// Turns every corner of the vertices `pins` into a corner of a new constraint (numbered after

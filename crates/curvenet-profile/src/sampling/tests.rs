@@ -4,7 +4,7 @@ use crate::analysis::{analyse, spline_bezier};
 
 /// Arc length of a spline between two parameters by a fine polyline, independent of the
 /// quadrature the sampler uses.
-fn polyline_arc(b: &[DVec3; 4], a: f64, c: f64) -> f64 {
+fn polyline_arc(b: &CubicBezier<DVec3>, a: f64, c: f64) -> f64 {
     let n = 20_000;
     (0..n)
         .map(|i| {
@@ -12,7 +12,7 @@ fn polyline_arc(b: &[DVec3; 4], a: f64, c: f64) -> f64 {
                 a + (c - a) * i as f64 / n as f64,
                 a + (c - a) * (i + 1) as f64 / n as f64,
             );
-            eval(b, u).distance(eval(b, v))
+            b.eval(u).distance(b.eval(v))
         })
         .sum()
 }
@@ -214,7 +214,7 @@ fn posed_samples_are_evaluated_at_the_fixed_parameters() {
     assert_eq!(p.len(), s.len());
     let b = spline_bezier(&cn, &posed, 0).unwrap();
     for (x, q) in s.samples().zip(&p) {
-        assert_eq!(*q, eval(&b, x.t));
+        assert_eq!(*q, b.eval(x.t));
         // And agrees with the geometry crate's f32 evaluation.
         let f = cn.segment(&posed, 0).eval(x.t as f32).as_dvec3();
         assert!(q.distance(f) < 1e-4);
