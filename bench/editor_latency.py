@@ -14,6 +14,9 @@ connection as a browser holds:
     first fetch of each frame (evaluate + encode + transfer) and a fetch of a frame already
     served (transfer of the cached bytes);
   * the same knot slide round trip on the tube with the profile curvenet (a 50k-point re-bind);
+    an envelope change's round trip and the undo of a slide (both re-bind nothing: the session's
+    bind cache holds the bind), and the check the page asks for after an edit (on the live
+    evaluator's binds); `GET /api/status`'s bind counts are checked for each;
   * then playback of its frames at 24 fps, as the play button asks for them: the server
     evaluates the next frames in the pauses between requests, so each is sent from its cache.
 The tube is laid out as a shot is: shot.usda sublayers an (empty) rig.usda, which the editor
@@ -100,19 +103,83 @@ def first_knot(editor, net):
     return c["knots"][0]
 
 
+def binds(editor, net):
+    """How many binds the session has made of `net` (`GET /api/status`)."""
+    status = json.loads(editor.request("GET", "/api/status"))
+    return status["binds"].get(net, {}).get("binds", 0)
+
+
+def slide_by(by, i):
+    """The i-th slide: alternating +by / -by so the knot stays near where it started, each a
+    little longer than the last so that no slide returns the knot to a place it was (the bind
+    cache would then find that state's bind and the slide would not re-bind)."""
+    sign = 1 if i % 2 == 0 else -1
+    return [sign * (1 + 0.05 * i) * x for x in by]
+
+
+def round_trip(editor, method, path, body, time_code):
+    """(op, scene, frame, total) seconds of one edit as the page makes it, and the frame."""
+    op, _ = editor.timed(method, path, body)
+    scene, _ = editor.timed("GET", "/api/scene?meshes=0")
+    frame, data = editor.timed("GET", f"/api/frame?t={time_code}")
+    return (op, scene, frame, op + scene + frame), data
+
+
 def slide_round_trips(editor, net, time_code, by, repeat):
-    """(op, scene, frame, total) seconds per round trip."""
+    """(op, scene, frame, total) seconds per round trip; each slide must re-bind `net`."""
     knot = first_knot(editor, net)
     before = editor.request("GET", f"/api/frame?t={time_code}")
     out = []
     for i in range(repeat):
-        d = by if i % 2 == 0 else [-x for x in by]
-        op, _ = editor.timed("POST", "/api/op", {"op": "slide", "curvenet": net, "knot": knot, "by": d})
-        scene, _ = editor.timed("GET", "/api/scene?meshes=0")
-        frame, data = editor.timed("GET", f"/api/frame?t={time_code}")
+        bound = binds(editor, net)
+        slide = {"op": "slide", "curvenet": net, "knot": knot, "by": slide_by(by, i)}
+        row, data = round_trip(editor, "POST", "/api/op", slide, time_code)
         if i == 0 and data == before:
             sys.exit(f"{net}: the slide did not change frame {time_code}; nothing to measure")
-        out.append((op, scene, frame, op + scene + frame))
+        if binds(editor, net) != bound + 1:
+            sys.exit(f"{net}: slide {i} did not re-bind it once")
+        out.append(row)
+    return out
+
+
+def envelope_round_trips(editor, net, time_code, repeat):
+    """Round trips of an envelope change (0.9, 1, 0.9, ...), which must re-bind nothing."""
+    bound = binds(editor, net)
+    out = [round_trip(editor, "POST", "/api/op",
+                      {"op": "set", "curvenet": net, "values": {"curvenet:envelope": 0.9 if i % 2 == 0 else 1.0}},
+                      time_code)[0]
+           for i in range(repeat)]
+    if binds(editor, net) != bound:
+        sys.exit(f"{net}: an envelope change re-bound it")
+    return out
+
+
+def undo_round_trips(editor, net, time_code, by, repeat):
+    """Round trips of the undo of a knot slide (the slide itself not timed)."""
+    knot = first_knot(editor, net)
+    out = []
+    for i in range(repeat):
+        editor.request("POST", "/api/op", {"op": "slide", "curvenet": net, "knot": knot, "by": slide_by(by, i)})
+        editor.request("GET", f"/api/frame?t={time_code}")
+        bound = binds(editor, net)
+        out.append(round_trip(editor, "POST", "/api/undo", {}, time_code)[0])
+        if binds(editor, net) != bound:
+            sys.exit(f"{net}: undo re-bound it")
+    return out
+
+
+def checks_after_an_edit(editor, net, repeat):
+    """Seconds of `GET /api/check` after an envelope change, as the page asks after each edit;
+    it must bind nothing."""
+    bound = binds(editor, net)
+    out = []
+    for i in range(repeat):
+        editor.request("POST", "/api/op", {"op": "set", "curvenet": net,
+                                           "values": {"curvenet:envelope": 0.9 if i % 2 == 0 else 1.0}})
+        took, _ = editor.timed("GET", "/api/check")
+        out.append(took)
+    if binds(editor, net) != bound:
+        sys.exit(f"{net}: check bound it")
     return out
 
 
@@ -145,9 +212,9 @@ def ms(values):
     return f"{1e3 * statistics.median(values):8.1f} {1e3 * min(values):8.1f}"
 
 
-def report_slides(name, rows):
+def report_slides(name, rows, op="POST /api/op (edit + re-bind)"):
     print(f"{name}")
-    for k, label in enumerate(["POST /api/op (edit + re-bind)", "GET /api/scene?meshes=0", "GET /api/frame (evaluate)",
+    for k, label in enumerate([op, "GET /api/scene?meshes=0", "GET /api/frame (evaluate)",
                                "round trip"]):
         print(f"  {label:34}{ms([r[k] for r in rows])}")
 
@@ -190,8 +257,17 @@ def main():
                 what = "skinning + profile curvenet" if profile else "skinning"
                 report_frames(f"tube, {n} points, {what}: frame", frame_fetches(ed, range(1, frames)))
                 if profile:
+                    few = max(3, args.repeat // 4)
                     report_slides(f"tube, {n} points, {what}: knot slide at frame 1",
-                                  slide_round_trips(ed, "/Bench/Net", 1, [0.05, 0.0, 0.0], max(3, args.repeat // 4)))
+                                  slide_round_trips(ed, "/Bench/Net", 1, [0.05, 0.0, 0.0], few))
+                    report_slides(f"tube, {n} points, {what}: envelope change at frame 1",
+                                  envelope_round_trips(ed, "/Bench/Net", 1, args.repeat),
+                                  op="POST /api/op (no re-bind)")
+                    report_slides(f"tube, {n} points, {what}: undo of a knot slide at frame 1",
+                                  undo_round_trips(ed, "/Bench/Net", 1, [0.05, 0.0, 0.0], few),
+                                  op="POST /api/undo (no re-bind)")
+                    print(f"tube, {n} points, {what}: check after an edit")
+                    print(f"  {'GET /api/check (no bind)':34}{ms(checks_after_an_edit(ed, '/Bench/Net', few))}")
                     # After the slides every frame is stale again: play them from the start.
                     print(f"tube, {n} points, {what}: playback at 24 fps after an edit")
                     print(f"  {'fetch of each next frame':34}{ms(playback(ed, list(range(1, frames))))}")

@@ -1,7 +1,7 @@
 """Skinning benchmark: `curvenet bake` against usd-core's UsdSkel.BakeSkinning on the same stage.
 
     tools/pyenv.sh bench/skinning.py [--points 50000] [--frames 100] [--influences 4] [--joints 32]
-                                     [--cases lbs,dq,blend] [--targets 20] [--profile]
+                                     [--cases lbs,dq,blend] [--targets 20] [--profile] [--motion]
 
 Generates a skinned tube (SkelRoot, Skeleton, SkelAnimation, Mesh with `--influences` weights per
 point) as .usdc in a temporary directory, one per case:
@@ -20,6 +20,9 @@ Prints point-skins per second (points x frames / skinning seconds) for each and 
 With --profile it also bakes the same tube with a profile curvenet layered on the skinning (five
 rings and a line along the top, knots skinned with the tube's weights, `restPose = preceding`)
 and prints what the deformer adds per frame.
+With --motion it bakes the lbs tube for motion blur, the renderers' way against the sampling way:
+plain (one sample a frame), --velocities, --accelerations (velocities too), and --step 0.25
+(four samples a frame), and prints each bake's time and file size.
 Needs release builds:
     cargo build --ignore-rust-version --release -p curvenet-cli -p curvenet-eval --examples
 """
@@ -189,9 +192,10 @@ def bench_usdcore(src, out):
     return t1 - t0, t2 - t1
 
 
-def bench_curvenet(binary, src, out):
+def bench_curvenet(binary, src, out, *flags):
     t0 = time.perf_counter()
-    proc = subprocess.run([str(binary), "bake", str(src), "-o", str(out), "--json"], capture_output=True, text=True, check=True)
+    proc = subprocess.run([str(binary), "bake", str(src), "-o", str(out), "--json", *flags], capture_output=True,
+                          text=True, check=True)
     wall = time.perf_counter() - t0
     return wall, json.loads(proc.stdout)
 
@@ -254,6 +258,34 @@ def run_profile(args, tmp, pix, skin_report):
           "skinning-only bake + export")
 
 
+MOTION = {  # name: bake flags
+    "one sample a frame": [],
+    "--velocities": ["--velocities"],
+    "--accelerations": ["--accelerations"],
+    "--step 0.25": ["--step", "0.25"],
+}
+
+
+def run_motion(args, tmp):
+    """The lbs tube baked for motion blur each way; prints time and file size against the plain
+    bake's."""
+    src = tmp / "lbs.usdc"
+    if not src.exists():
+        build_stage(src, args.points, args.frames, args.influences, args.joints)
+    print(f"motion blur: the lbs tube, {args.frames} frames, .usdc (best of {args.repeat})")
+    print(f"{'':22}{'evaluate':>10}{'write':>8}{'bake':>8}{'x time':>8}{'MB':>8}{'x size':>8}")
+    base = None
+    for name, flags in MOTION.items():
+        out = tmp / "motion.usdc"
+        wall, report = min((bench_curvenet(args.binary, src, out, *flags) for _ in range(args.repeat)),
+                           key=lambda r: r[0])
+        size = out.stat().st_size
+        base = base or (wall, size)
+        s = report["seconds"]
+        print(f"{name:22}{s['evaluate']:10.3f}{s['write']:8.3f}{wall:8.3f}{wall / base[0]:8.2f}"
+              f"{size / 1e6:8.1f}{size / base[1]:8.2f}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--points", type=int, default=50000)
@@ -266,6 +298,7 @@ def main():
     ap.add_argument("--bench-evaluate", default=str(REPO / "target" / "release" / "examples" / "bench_evaluate"))
     ap.add_argument("--repeat", type=int, default=3, help="runs of each side; the best is reported")
     ap.add_argument("--profile", action="store_true", help="also bake the lbs tube with a profile curvenet")
+    ap.add_argument("--motion", action="store_true", help="also bake the lbs tube with velocities and sub-frames")
     args = ap.parse_args()
     if not Path(args.binary).exists():
         sys.exit(f"no release binary at {args.binary}: cargo build --ignore-rust-version --release -p curvenet-cli")
@@ -280,6 +313,9 @@ def main():
             pix, _, report = run_case(case, args, tmp)
             if case == "lbs" and args.profile:
                 run_profile(args, tmp, pix, report)
+        if args.motion:
+            print()
+            run_motion(args, tmp)
 
 
 if __name__ == "__main__":

@@ -4,7 +4,8 @@
 # Run from anywhere:  tests/run_all.sh
 #
 # It installs what the tests need first: Python's venv module, chromium (the editor's browser
-# tests) and the Debian packages OpenSubdiv builds with (cmake, libclang-dev), through apt-get
+# tests), SLURM and munge (the farm-bake test) and the Debian packages OpenSubdiv builds with
+# (cmake, libclang-dev), through apt-get
 # when they are missing — as root, or through sudo; otherwise it stops and names the packages.
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -17,6 +18,10 @@ command -v cmake >/dev/null || missing+=(cmake)
 dpkg -s libclang-dev >/dev/null 2>&1 || missing+=(libclang-dev)
 # The editor's browser tests drive Debian's chromium through Playwright.
 command -v chromium >/dev/null || missing+=(chromium)
+# The farm-bake test runs examples/farm/bake.sbatch under a single-node SLURM cluster of its own
+# (tools/slurm_cluster.sh, as root).
+command -v slurmctld >/dev/null || missing+=(slurm-wlm)
+command -v munged >/dev/null || missing+=(munge)
 if ((${#missing[@]})); then
     if [[ $(id -u) -eq 0 ]]; then
         as_root=()

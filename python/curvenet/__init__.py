@@ -94,13 +94,16 @@ def bake(
     chunk: int | None = None,
     chunk_index: int | None = None,
     stitch: bool = False,
+    velocities: bool = False,
+    accelerations: bool = False,
 ) -> dict[str, Any]:
     """``curvenet bake``: write ``out`` and return the ``--json`` report.
 
     ``frames`` is an inclusive (start, end), as ``--frames START:END`` (default: the stage's
     range). ``step`` is ``--step``: time codes between samples (0.25 for four motion-blur
     samples per time code). ``chunk``,
-    ``chunk_index`` and ``stitch`` are ``--chunk``, ``--chunk-index`` and ``--stitch``.
+    ``chunk_index`` and ``stitch`` are ``--chunk``, ``--chunk-index`` and ``--stitch``;
+    ``velocities`` and ``accelerations`` are ``--velocities`` and ``--accelerations``.
     Releases the GIL. Ctrl-C (any exception a signal handler raises) stops the bake between
     frames and is raised here, with nothing written; the output is written atomically.
     """
@@ -108,7 +111,8 @@ def bake(
         start, end = frames
         frames = (float(start), float(end))
     return json.loads(
-        _native.bake(_path(stage_path), _path(out), frames, float(step), chunk, chunk_index, stitch)
+        _native.bake(_path(stage_path), _path(out), frames, float(step), chunk, chunk_index, stitch,
+                     bool(velocities), bool(accelerations))
     )
 
 
@@ -353,6 +357,14 @@ class EditSession:
         if not math.isfinite(float(time)):
             raise ValueError(f"time {time}: expected a finite time code")
         return self._apply("adjust", curvenet, knot=int(knot), time=float(time), **values)
+
+    def evaluate(self, time: float) -> dict[str, npt.NDArray[np.float32]]:
+        """Deformed points at stage time ``time`` on the pending (unsaved) state: prim path →
+        ``numpy.ndarray`` float32 (N, 3), as :meth:`Stage.evaluate` gives them for the stage
+        :meth:`save` would leave (what ``curvenet bake`` of it writes). Between edits the
+        evaluator is kept; after one, only the curvenets whose bind inputs changed re-bind.
+        A curvenet that cannot bind raises :class:`DeformerError`; holds the GIL."""
+        return self._native.evaluate(float(time))
 
     def pending_diff(self) -> str:
         """The edit layer's pending change as a text diff (what ``--dry-run`` prints)."""

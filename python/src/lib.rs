@@ -9,8 +9,8 @@
 //! Calls that take only paths and open their own stage inside (`bake`, `check`, `diff`,
 //! `cli_main`) release it for their whole run: nothing of openusd's crosses a thread.
 
-use curvenet_eval::bake::{bake_with, ChunkPart, Chunking, Sampling};
-use curvenet_eval::{Deformed, EvalError, Evaluator, UsdError};
+use curvenet_eval::bake::{bake_with, ChunkPart, Chunking, Motion, Sampling};
+use curvenet_eval::{BindCache, Deformed, EvalError, Evaluator, UsdError};
 use curvenet_session::EditError;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -115,16 +115,7 @@ impl Stage {
     #[new]
     fn new(py: Python<'_>, path: PathBuf) -> PyResult<Stage> {
         let evaluator = Evaluator::open(&path).map_err(|e| eval_error(py, &e))?;
-        let scene = evaluator.scene();
-        let prims = evaluator
-            .deformed()
-            .iter()
-            .map(|d| match *d {
-                Deformed::Mesh(m) => scene.meshes[m].path.clone(),
-                Deformed::Curvenet(c) => scene.curvenets[c].path.clone(),
-                Deformed::PointBased(i) => scene.point_based[i].path.clone(),
-            })
-            .collect();
+        let prims = deformed_paths(&evaluator);
         Ok(Stage {
             path,
             evaluator,
@@ -132,15 +123,19 @@ impl Stage {
         })
     }
 
-    /// `curvenet info --json` for this stage, as JSON text.
+    /// `curvenet info --json` for this stage (the library's `SceneReport`), as JSON text.
     fn info_json(&self, py: Python<'_>) -> PyResult<String> {
-        let report = curvenet_cli::info_report(
+        let report = curvenet_eval::report::SceneReport::new(
             &self.path,
             self.evaluator.reader_ref(),
             self.evaluator.scene(),
         )
         .map_err(|e| usd_error(py, &e))?;
-        json_text(&report)
+        // Through a JSON value, as `info --json` prints it (single-precision numbers as the
+        // doubles they are), so the two documents are equal.
+        let value =
+            serde_json::to_value(&report).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        json_text(&value)
     }
 
     /// The frames a bake without `frames` evaluates.
@@ -158,27 +153,49 @@ impl Stage {
     /// Prim path → float32 (N, 3) points in the prim's local space at stage time `time`.
     fn evaluate<'py>(&mut self, py: Python<'py>, time: f64) -> PyResult<Bound<'py, PyDict>> {
         // Holds the GIL: the evaluator owns a stage, which is not `Send`.
-        let frame = self
-            .evaluator
-            .evaluate(time)
-            .map_err(|e| eval_error(py, &e))?;
-        let out = PyDict::new(py);
-        for ((_, points, _), path) in frame.prims.into_iter().zip(&self.prims) {
-            let n = points.len();
-            // The evaluator's buffer becomes the array's: `Vec3` is three packed f32, so the
-            // cast reinterprets the allocation and `from_vec` adopts it; no copy at all.
-            let flat: Vec<f32> = bytemuck::allocation::try_cast_vec(points)
-                .unwrap_or_else(|(_, v)| bytemuck::cast_slice(&v).to_vec());
-            let array = PyArray1::from_vec(py, flat).reshape([n, 3])?;
-            out.set_item(path, array)?;
-        }
-        Ok(out)
+        evaluate_to_dict(py, &mut self.evaluator, &self.prims, time)
     }
+}
+
+/// The Python-visible path of each prim an evaluator's frames hold, in its order.
+fn deformed_paths(evaluator: &Evaluator) -> Vec<String> {
+    let scene = evaluator.scene();
+    evaluator
+        .deformed()
+        .iter()
+        .map(|d| match *d {
+            Deformed::Mesh(m) => scene.meshes[m].path.clone(),
+            Deformed::Curvenet(c) => scene.curvenets[c].path.clone(),
+            Deformed::PointBased(i) => scene.point_based[i].path.clone(),
+        })
+        .collect()
+}
+
+/// Prim path → float32 (N, 3) points in the prim's local space at stage time `time`.
+fn evaluate_to_dict<'py>(
+    py: Python<'py>,
+    evaluator: &mut Evaluator,
+    prims: &[String],
+    time: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let frame = evaluator.evaluate(time).map_err(|e| eval_error(py, &e))?;
+    let out = PyDict::new(py);
+    for ((_, points, _), path) in frame.prims.into_iter().zip(prims) {
+        let n = points.len();
+        // The evaluator's buffer becomes the array's: `Vec3` is three packed f32, so the
+        // cast reinterprets the allocation and `from_vec` adopts it; no copy at all.
+        let flat: Vec<f32> = bytemuck::allocation::try_cast_vec(points)
+            .unwrap_or_else(|(_, v)| bytemuck::cast_slice(&v).to_vec());
+        let array = PyArray1::from_vec(py, flat).reshape([n, 3])?;
+        out.set_item(path, array)?;
+    }
+    Ok(out)
 }
 
 /// `curvenet bake`: returns the `--json` report as JSON text.
 #[pyfunction]
-#[pyo3(signature = (stage, out, frames=None, step=1.0, chunk=None, chunk_index=None, stitch=false))]
+#[pyo3(signature = (stage, out, frames=None, step=1.0, chunk=None, chunk_index=None, stitch=false,
+    velocities=false, accelerations=false))]
 #[allow(clippy::too_many_arguments)] // the CLI's flags, one for one
 fn bake(
     py: Python<'_>,
@@ -189,6 +206,8 @@ fn bake(
     chunk: Option<usize>,
     chunk_index: Option<usize>,
     stitch: bool,
+    velocities: bool,
+    accelerations: bool,
 ) -> PyResult<String> {
     let (a, b) = frames.unwrap_or((0.0, 1.0));
     if let Some(problem) = curvenet_model::sampling_problem(a, b, step) {
@@ -201,6 +220,10 @@ fn bake(
     let sampling = Sampling {
         range: frames,
         step,
+        motion: Motion {
+            velocities,
+            accelerations,
+        },
     };
     let chunking = match (chunk, chunk_index, stitch) {
         (None, None, false) => None,
@@ -274,6 +297,18 @@ fn cli_main(py: Python<'_>, argv: Vec<OsString>) -> i32 {
 #[pyclass(unsendable, module = "curvenet._native")]
 struct EditSession {
     session: curvenet_session::Session,
+    /// The session's bound deformers, by what their bind reads: `evaluate` after an edit
+    /// re-binds only the curvenets it changed.
+    binds: BindCache,
+    /// The evaluator of the pending layers it was opened on (`evaluate`), with its prims.
+    pending: Option<PendingEval>,
+}
+
+/// An evaluator of a session's pending state, and the layer texts it was opened on.
+struct PendingEval {
+    layers: Vec<(PathBuf, String)>,
+    evaluator: Evaluator,
+    prims: Vec<String>,
 }
 
 #[pymethods]
@@ -293,19 +328,54 @@ impl EditSession {
                 .with_anim_layer(&anim)
                 .map_err(|e| edit_error(py, &e))?;
         }
-        Ok(EditSession { session })
+        Ok(EditSession {
+            session,
+            binds: BindCache::new(),
+            pending: None,
+        })
     }
 
-    /// Applies one operation given as the editor's JSON (`{"op": "draw", "curvenet": ...}`,
-    /// `curvenet_editor::ops::Op`); returns the CLI's `--json` report of it as JSON text. A
-    /// refused operation changes nothing.
+    /// Applies one operation given in its JSON form (`{"op": "draw", "curvenet": ...}`, the
+    /// editor page's: `curvenet_session::Op`, read through the library's parsers); returns the
+    /// CLI's `--json` report of it as JSON text. Malformed arguments (a bad token, a non-finite
+    /// position) raise `ValueError` before the session; a refused operation changes nothing.
     fn apply(&mut self, py: Python<'_>, op: &str) -> PyResult<String> {
-        let op: curvenet_editor::ops::Op =
+        let op: curvenet_session::Op =
             serde_json::from_str(op).map_err(|e| PyValueError::new_err(e.to_string()))?;
-        // Malformed arguments (a bad token, a non-finite position), refused before the session.
-        let op = op.to_session().map_err(|e| PyValueError::new_err(e.0))?;
         let outcome = self.session.apply(&op).map_err(|e| edit_error(py, &e))?;
         json_text(&outcome.to_json())
+    }
+
+    /// Prim path → float32 (N, 3) points at stage time `time` on the pending (unsaved) state,
+    /// as `Stage.evaluate` gives them for the stage saving would leave: the session's layers
+    /// over the stage. The evaluator is kept for the next call while nothing is edited, and
+    /// after an edit only the curvenets whose bind inputs changed are bound again.
+    fn evaluate<'py>(&mut self, py: Python<'py>, time: f64) -> PyResult<Bound<'py, PyDict>> {
+        if !time.is_finite() {
+            return Err(PyValueError::new_err(format!(
+                "time {time}: expected a finite time code"
+            )));
+        }
+        let layers = self
+            .session
+            .pending_layers()
+            .map_err(|e| edit_error(py, &e))?;
+        let pending = match self.pending.take() {
+            Some(p) if p.layers == layers => p,
+            _ => {
+                let evaluator =
+                    Evaluator::open_cached(self.session.edit_stage(), &layers, &mut self.binds)
+                        .map_err(|e| eval_error(py, &e))?;
+                let prims = deformed_paths(&evaluator);
+                PendingEval {
+                    layers,
+                    evaluator,
+                    prims,
+                }
+            }
+        };
+        let p = self.pending.insert(pending);
+        evaluate_to_dict(py, &mut p.evaluator, &p.prims, time)
     }
 
     /// The edit layer's pending change as a text diff (what `--dry-run` prints).

@@ -125,8 +125,15 @@ def author_blend_shapes(stage, mesh, normal_offsets):
 
 
 def build(path, method="classicLinear", scale=False, shapes=True, normal_offsets=False,
-          normals=True, tcps=24, frames=range(1, 11), joints=True, method_on_root=False):
-    """Author the tube character at `path`; return its frames."""
+          normals=True, tcps=24, frames=range(1, 11), joints=True, method_on_root=False,
+          jointless=False):
+    """Author the tube character at `path`; return its frames.
+
+    `jointless` lays it out as Pixar's blend-shape bake tests do (testUsdSkelBakeSkinning's
+    blendshapes.usda): a Skeleton with no joints and no transforms, there only to carry a
+    SkelAnimation (its child) of blend-shape weights, bound from the SkelRoot; the mesh applies
+    SkelBindingAPI with blend shapes but no influences and no geomBindTransform."""
+    joints = joints and not jointless
     frames = list(frames)
     stage = Usd.Stage.CreateNew(str(path))
     stage.SetTimeCodesPerSecond(tcps)
@@ -138,11 +145,12 @@ def build(path, method="classicLinear", scale=False, shapes=True, normal_offsets
     root.AddTranslateOp().Set(Gf.Vec3d(0.5, -1, 2))
     stage.SetDefaultPrim(root.GetPrim())
     skel = UsdSkel.Skeleton.Define(stage, "/Char/Skel")
-    skel.CreateJointsAttr(JOINTS)
-    step = Gf.Matrix4d().SetTranslate(Gf.Vec3d(LENGTH / 2, 0, 0))
-    skel.CreateBindTransformsAttr(Vt.Matrix4dArray([Gf.Matrix4d(1), step, step * step]))
-    skel.CreateRestTransformsAttr(Vt.Matrix4dArray([Gf.Matrix4d(1), step, step]))
-    anim = UsdSkel.Animation.Define(stage, "/Char/Anim")
+    if not jointless:
+        skel.CreateJointsAttr(JOINTS)
+        step = Gf.Matrix4d().SetTranslate(Gf.Vec3d(LENGTH / 2, 0, 0))
+        skel.CreateBindTransformsAttr(Vt.Matrix4dArray([Gf.Matrix4d(1), step, step * step]))
+        skel.CreateRestTransformsAttr(Vt.Matrix4dArray([Gf.Matrix4d(1), step, step]))
+    anim = UsdSkel.Animation.Define(stage, "/Char/Skel/Anim" if jointless else "/Char/Anim")
     if joints:
         author_joint_animation(anim, frames, scale)
     if shapes:
@@ -165,9 +173,12 @@ def build(path, method="classicLinear", scale=False, shapes=True, normal_offsets
         mesh.CreateNormalsAttr([radial(i) for i in range(len(pts))])
         mesh.SetNormalsInterpolation(UsdGeom.Tokens.vertex)
     binding = UsdSkel.BindingAPI.Apply(mesh.GetPrim())
-    binding.CreateSkeletonRel().SetTargets([skel.GetPath()])
-    # Where the mesh sits in the skeleton's space at bind time.
-    binding.CreateGeomBindTransformAttr(Gf.Matrix4d().SetTranslate(Gf.Vec3d(0, 0.25, 0)))
+    if jointless:
+        UsdSkel.BindingAPI.Apply(root.GetPrim()).CreateSkeletonRel().SetTargets([skel.GetPath()])
+    else:
+        binding.CreateSkeletonRel().SetTargets([skel.GetPath()])
+        # Where the mesh sits in the skeleton's space at bind time.
+        binding.CreateGeomBindTransformAttr(Gf.Matrix4d().SetTranslate(Gf.Vec3d(0, 0.25, 0)))
     if joints:
         idx, w = influences()
         binding.CreateJointIndicesPrimvar(False, 3).Set(idx)
@@ -283,6 +294,10 @@ CASES = {
     "dq_inherited_from_root": dict(method="dualQuaternion", method_on_root=True),
     "shapes_only_no_joints": dict(joints=False, normal_offsets=True),
     "no_normals": dict(method="dualQuaternion", normals=False),
+    # The two layouts of Pixar's testUsdSkelBakeSkinning blendshapes.usda and
+    # blendshapesWithNormals.usda: a Skeleton without joints carrying the weights.
+    "jointless_skeleton": dict(jointless=True, method=None, normals=False),
+    "jointless_skeleton_with_normals": dict(jointless=True, method=None, normal_offsets=True),
 }
 
 
@@ -327,6 +342,27 @@ def test_the_cases_exercise_what_they_claim(tmp_path):
     assert gap(dq, lbs, t) > 0.02
     rest = rest_points()
     assert cli.max_distance([Gf.Vec3d(p) for p in lbs(t)[0]], [Gf.Vec3d(p) for p in rest]) > 0.2 * diag
+
+
+def test_a_jointless_skeleton_bakes_points_and_normals_every_frame(tmp_path):
+    """Guards the jointless cases above: usd-core's bake moves the points (so the parity is not
+    between two rest poses), and ours samples points and normals at every frame, as it does."""
+    path = tmp_path / "jointless.usda"
+    frames = build(path, jointless=True, method=None, normal_offsets=True)
+    theirs = bake_theirs(path)
+    diag = cli.diagonal([Gf.Vec3d(p) for p in rest_points()])
+    moved = cli.max_distance([Gf.Vec3d(p) for p in theirs(frames[-1])[0]],
+                             [Gf.Vec3d(p) for p in rest_points()])
+    assert moved > 0.02 * diag
+    out = tmp_path / "ours.usda"
+    cli.run("bake", path, "-o", out)
+    stage = Usd.Stage.Open(str(out))
+    mesh = UsdGeom.Mesh(stage.GetPrimAtPath(MESH))
+    assert mesh.GetPointsAttr().GetTimeSamples() == frames
+    assert mesh.GetNormalsAttr().GetTimeSamples() == frames
+    # Every command that reads the rig takes it: check finds nothing, info lists the skeleton.
+    assert cli.run("check", path).returncode == 0
+    assert "skeleton /Char/Skel: 0 joints, animated by /Char/Skel/Anim" in cli.run("info", path).stdout
 
 
 def bake_error(path, tmp_path):

@@ -92,6 +92,12 @@ def test_bake_returns_the_json_report(tmp_path):
     assert (tmp_path / "c.usdc").read_bytes() == (tmp_path / "d.usdc").read_bytes()
     with pytest.raises(ValueError):
         curvenet.bake(ARM / "shot.usda", tmp_path / "e.usdc", step=0)
+    # Velocities and accelerations: the same layer as `--velocities --accelerations`.
+    curvenet.bake(ARM / "shot.usda", tmp_path / "v.usdc", frames=(1, 3), velocities=True, accelerations=True)
+    cli.run("bake", ARM / "shot.usda", "-o", tmp_path / "w.usdc", "--frames", "1:3", "--velocities",
+            "--accelerations")
+    assert (tmp_path / "v.usdc").read_bytes() == (tmp_path / "w.usdc").read_bytes()
+    assert Usd.Stage.Open(str(tmp_path / "v.usdc")).GetPrimAtPath("/Arm/Mesh").GetAttribute("velocities").Get(2)
 
 
 def test_chunked_bake(tmp_path):
@@ -193,6 +199,37 @@ def test_one_session_chains_edits_as_separate_cli_calls(tmp_path):
     assert "Net2" in session.pending_diff()
     session.save()
     assert (a.parent / "rig_new.usda").read_bytes() == (b.parent / "rig_new.usda").read_bytes()
+
+
+def test_edit_session_evaluates_the_pending_state_as_the_bake_of_it_saved(tmp_path):
+    shot = copy_arm(tmp_path / "arm")
+    session = curvenet.EditSession(shot, layer=shot.parent / "rig_new.usda",
+                                   anim_layer=shot.parent / "anim_new.usda")
+    opened = curvenet.open(shot)
+    before = session.evaluate(24)
+    for prim, points in opened.evaluate(24).items():
+        np.testing.assert_array_equal(before[prim], points, err_msg=prim)
+    # A rig edit, a setting and an animator's key, none saved yet: the pending state moves.
+    session.slide("/Arm/ElbowNet", 13, by=(0, 0.05, 0))
+    session.set("/Arm/ElbowNet", {"curvenet:envelope": 0.75})
+    session.adjust("/Arm/ElbowNet", 13, 24, translate=(0, 0.1, 0))
+    pending = {t: session.evaluate(t) for t in opened.frames}
+    assert not np.array_equal(pending[24]["/Arm/Mesh"], before["/Arm/Mesh"])
+    assert not (shot.parent / "rig_new.usda").exists()
+    session.save()
+    out = tmp_path / "baked.usdc"
+    report = cli.run_json("bake", shot, "-o", out)
+    baked = Usd.Stage.Open(str(out))
+    for t, frame in pending.items():
+        assert sorted(frame) == sorted(report["prims"])
+        for prim, points in frame.items():
+            assert points.dtype == np.float32 and points.shape[1] == 3
+            expected = np.asarray(baked.GetPrimAtPath(prim).GetAttribute("points").Get(t), np.float32)
+            np.testing.assert_array_equal(points, expected, err_msg=f"{prim} at {t}")
+    # After saving, the pending state is the saved one; a non-finite time is refused.
+    np.testing.assert_array_equal(session.evaluate(24)["/Arm/Mesh"], pending[24]["/Arm/Mesh"])
+    with pytest.raises(ValueError, match="finite time code"):
+        session.evaluate(float("nan"))
 
 
 def test_a_refused_setting_raises_the_cli_message_naming_the_property(tmp_path):

@@ -70,6 +70,11 @@ pub fn check_with_overrides(
     path: &Path,
     overrides: &[(std::path::PathBuf, String)],
 ) -> Result<Report, UsdError> {
+    // Evaluating binds every deformer as a bake would; when that works, nothing need be bound
+    // again to find a curvenet the profile deformer cannot cut along.
+    if let Ok(mut evaluator) = Evaluator::open_with_overrides(path, overrides) {
+        return check_evaluated(path, &mut evaluator);
+    }
     let mut reader = StageReader::open_with_overrides(path, overrides)?;
     let (scene, problems) = reader.read_scene_collecting()?;
     let mut findings: Vec<Finding> = problems
@@ -81,40 +86,63 @@ pub fn check_with_overrides(
             message: e.message,
         })
         .collect();
-    findings.extend(scene.unskinned.iter().map(|u| {
-        finding(
-            &u.path,
-            Some(tokens::JOINT_INDICES),
-            "not-skinned",
-            format!(
-                "has joint influences but UsdSkel does not skin it: {}",
-                u.reason
-            ),
-        )
-    }));
+    findings.extend(scene_findings(&mut reader, &scene, true)?);
+    Ok(Report {
+        file: path.display().to_string(),
+        findings,
+    })
+}
+
+/// [`check`] of the stage `evaluator` has open (`file`, as reports name it), with the
+/// deformers it bound: nothing is read or bound again (an editor checks its live state so).
+/// The evaluator having bound the stage, every prim read.
+pub fn check_evaluated(file: &Path, evaluator: &mut Evaluator) -> Result<Report, UsdError> {
+    let (reader, scene) = evaluator.reader_and_scene();
+    let mut findings = scene_findings(reader, scene, false)?;
+    let far = reach::far_vertices(reader, scene)?;
+    findings.extend(reach::reach_findings(evaluator, &far)?);
+    Ok(Report {
+        file: file.display().to_string(),
+        findings,
+    })
+}
+
+/// The findings about what `scene` holds (all but the evaluated ones); `bind`: whether to bind
+/// each profile deformer to find out if it can (no evaluator did).
+fn scene_findings(
+    reader: &mut StageReader,
+    scene: &Scene,
+    bind: bool,
+) -> Result<Vec<Finding>, UsdError> {
+    let mut findings: Vec<Finding> = scene
+        .unskinned
+        .iter()
+        .map(|u| {
+            finding(
+                &u.path,
+                Some(tokens::JOINT_INDICES),
+                "not-skinned",
+                format!(
+                    "has joint influences but UsdSkel does not skin it: {}",
+                    u.reason
+                ),
+            )
+        })
+        .collect();
     for m in &scene.meshes {
         if let Some(b) = &m.binding {
             findings.extend(weight_sums(&m.path, &b.influences, m.mesh.points.len()));
         }
     }
-    // Evaluating binds every deformer as a bake would; when that works, nothing need be bound
-    // again to find a curvenet the profile deformer cannot cut along.
-    let mut evaluator = Evaluator::open_with_overrides(path, overrides).ok();
     let mut sampled: Vec<(usize, Vec<Vec3>)> = Vec::new();
     for (i, c) in scene.curvenets.iter().enumerate() {
-        findings.extend(check_curvenet(&mut reader, &scene, c, evaluator.is_none())?);
-        if let Some(samples) = world_samples(&mut reader, c, scene.time.start)? {
+        findings.extend(check_curvenet(reader, scene, c, bind)?);
+        if let Some(samples) = world_samples(reader, c, scene.time.start)? {
             sampled.push((i, samples));
         }
     }
-    findings.extend(overlaps(&scene, &sampled));
-    if let Some(e) = evaluator.as_mut() {
-        findings.extend(reach::reach_findings(e, &mut reader, &scene)?);
-    }
-    Ok(Report {
-        file: path.display().to_string(),
-        findings,
-    })
+    findings.extend(overlaps(scene, &sampled));
+    Ok(findings)
 }
 
 fn weight_sums(prim: &str, infl: &Influences, points: usize) -> Option<Finding> {

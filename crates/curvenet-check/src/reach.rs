@@ -29,40 +29,17 @@ struct Worst {
     largest: f32,
 }
 
-/// The `reaches-too-far` findings of the profile curvenets `evaluator` binds.
+/// The `reaches-too-far` findings of the profile curvenets `evaluator` binds; `far`, per
+/// curvenet, its vertices to watch ([`far_vertices`]).
 pub(crate) fn reach_findings(
     evaluator: &mut Evaluator,
-    reader: &mut StageReader,
-    scene: &Scene,
+    far: &[Option<Vec<u32>>],
 ) -> Result<Vec<Finding>, UsdError> {
-    let far = far_vertices(reader, scene)?;
     if far.iter().all(Option::is_none) {
         return Ok(Vec::new());
     }
-    let frames = evaluator.default_frames()?;
-    let mut worst: Vec<Worst> = scene.curvenets.iter().map(|_| Worst::default()).collect();
-    for time in sampled(&frames) {
-        // A frame the evaluator cannot make is a bake's error to report, not this check's.
-        let Ok(effects) = evaluator.curvenet_effects(time) else {
-            continue;
-        };
-        for CurvenetEffect {
-            curvenet,
-            mesh,
-            before,
-            after,
-        } in effects
-        {
-            let Some(far) = &far[curvenet] else { continue };
-            let diagonal = scene.meshes[mesh].mesh.bounds().diagonal();
-            let (moved, largest) = moves(far, &before, &after, MOVE * diagonal);
-            let w = &mut worst[curvenet];
-            if moved > w.moved {
-                (w.moved, w.time) = (moved, time);
-            }
-            w.largest = w.largest.max(largest);
-        }
-    }
+    let worst = worst_moves(evaluator, far)?;
+    let scene = evaluator.scene();
     let mut out = Vec::new();
     for (c, w) in worst.iter().enumerate() {
         if w.moved == 0 {
@@ -100,9 +77,43 @@ pub(crate) fn reach_findings(
     Ok(out)
 }
 
+/// Per curvenet, its worst move of `far` vertices over the sampled frames.
+fn worst_moves(
+    evaluator: &mut Evaluator,
+    far: &[Option<Vec<u32>>],
+) -> Result<Vec<Worst>, UsdError> {
+    let frames = evaluator.default_frames()?;
+    let diagonals: Vec<f32> = (evaluator.scene().meshes.iter())
+        .map(|m| m.mesh.bounds().diagonal())
+        .collect();
+    let mut worst: Vec<Worst> = far.iter().map(|_| Worst::default()).collect();
+    for time in sampled(&frames) {
+        // A frame the evaluator cannot make is a bake's error to report, not this check's.
+        let Ok(effects) = evaluator.curvenet_effects(time) else {
+            continue;
+        };
+        for CurvenetEffect {
+            curvenet,
+            mesh,
+            before,
+            after,
+        } in effects
+        {
+            let Some(far) = &far[curvenet] else { continue };
+            let (moved, largest) = moves(far, &before, &after, MOVE * diagonals[mesh]);
+            let w = &mut worst[curvenet];
+            if moved > w.moved {
+                (w.moved, w.time) = (moved, time);
+            }
+            w.largest = w.largest.max(largest);
+        }
+    }
+    Ok(worst)
+}
+
 /// Per curvenet, the vertices of its mesh (at rest) beyond [`FAR`] derived reaches of its
 /// curves; `None` for a curvenet not tested (not a profile curvenet, or on no mesh).
-fn far_vertices(
+pub(crate) fn far_vertices(
     reader: &mut StageReader,
     scene: &Scene,
 ) -> Result<Vec<Option<Vec<u32>>>, UsdError> {

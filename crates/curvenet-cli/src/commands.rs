@@ -3,7 +3,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use curvenet_eval::bake::{bake_with, ChunkPart, Chunking, Sampling};
+use curvenet_eval::bake::{bake_with, ChunkPart, Chunking, Motion, Sampling};
 use curvenet_eval::EvalError;
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
@@ -43,8 +43,10 @@ enum Command {
 extent (and per-point normals) at every frame; the meshes' skinning is switched off in it so nothing deforms twice. \
 Rigidly bound prims get their transform (xformOp:transform) instead, as UsdSkel.BakeSkinning writes them. \
 Every time code of the range is sampled, whatever the stage's timeCodesPerSecond; --step 0.25 samples four times per \
-time code for motion blur. The file appears only when complete.\n\nExamples:\n  curvenet bake examples/arm/shot.usda -o \
-out/arm_baked.usdc --frames 1:48\n  curvenet bake shot.usda -o shot_mb.usdc --frames 1001:1100 --step 0.25"
+time code for motion blur, or --velocities writes UsdGeom velocities beside one sample a frame (a renderer extrapolates \
+the points from them). The file appears only when complete.\n\nExamples:\n  curvenet bake examples/arm/shot.usda -o \
+out/arm_baked.usdc --frames 1:48\n  curvenet bake shot.usda -o shot_mb.usdc --frames 1001:1100 --step 0.25\n  \
+curvenet bake shot.usda -o shot_v.usdc --frames 1001:1100 --velocities"
     )]
     Bake {
         /// The stage to bake (.usda, .usdc, .usd or .usdz).
@@ -60,6 +62,14 @@ out/arm_baked.usdc --frames 1:48\n  curvenet bake shot.usda -o shot_mb.usdc --fr
         /// for motion blur; with --chunk, N counts samples.
         #[arg(long, value_name = "S", default_value_t = 1.0)]
         step: f64,
+        /// Also write `velocities` (units per second) on every baked point-based prim at every
+        /// sample, from the points at the neighbouring samples, for renderers' motion blur from
+        /// one sample a frame.
+        #[arg(long)]
+        velocities: bool,
+        /// Also write `accelerations` (units per second squared); implies --velocities.
+        #[arg(long)]
+        accelerations: bool,
         /// Bake in value clips of N frames each (for render farms): NAME.chunkKKKK.EXT per chunk,
         /// NAME.manifest.usda, and the output itself stitching them with USD value clips.
         #[arg(long, value_name = "N")]
@@ -158,6 +168,8 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             output,
             frames,
             step,
+            velocities,
+            accelerations,
             chunk,
             chunk_index,
             stitch,
@@ -169,7 +181,15 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
             {
                 bail!("--step {step}: {problem}");
             }
-            let sampling = Sampling { range, step };
+            let motion = Motion {
+                velocities,
+                accelerations,
+            };
+            let sampling = Sampling {
+                range,
+                step,
+                motion,
+            };
             let chunking = chunk.map(|size| Chunking {
                 size,
                 part: match (chunk_index, stitch) {

@@ -5,8 +5,6 @@
 
 mod commands;
 
-pub use commands::info::report as info_report;
-
 use clap::Parser;
 use std::ffi::OsString;
 use std::io::Write;

@@ -42,7 +42,10 @@ fn read_nets(path: &Path) -> Result<BTreeMap<String, Net>, UsdError> {
     if path == Path::new("/dev/null") {
         return Ok(BTreeMap::new());
     }
-    let reader = StageReader::open(path)?;
+    nets_of(&StageReader::open(path)?)
+}
+
+fn nets_of(reader: &StageReader) -> Result<BTreeMap<String, Net>, UsdError> {
     Ok(reader
         .raw_curvenets()?
         .into_iter()
@@ -128,7 +131,22 @@ impl Net {
 
 /// The changes from `old` to `new` (empty when they are the same rig).
 pub fn diff(old: &Path, new: &Path) -> Result<Vec<Change>, UsdError> {
-    let (a, b) = (read_nets(old)?, read_nets(new)?);
+    Ok(changes(&read_nets(old)?, &read_nets(new)?))
+}
+
+/// [`diff`] of the layer at `path` as two usda texts (an editor's layer as saved and as
+/// edited), each read in place of the file: nothing is read from it or written.
+pub fn diff_texts(path: &Path, old: &str, new: &str) -> Result<Vec<Change>, UsdError> {
+    let read = |text: &str| {
+        nets_of(&StageReader::open_with_overrides(
+            path,
+            &[(path.to_path_buf(), text.to_string())],
+        )?)
+    };
+    Ok(changes(&read(old)?, &read(new)?))
+}
+
+fn changes(a: &BTreeMap<String, Net>, b: &BTreeMap<String, Net>) -> Vec<Change> {
     let mut out = Vec::new();
     let change = |curvenet: &str, kind, detail: String| Change {
         curvenet: curvenet.to_string(),
@@ -168,7 +186,7 @@ pub fn diff(old: &Path, new: &Path) -> Result<Vec<Change>, UsdError> {
                 .map(|(kind, detail)| change(path, kind, detail)),
         );
     }
-    Ok(out)
+    out
 }
 
 fn geometry(x: &Net, y: &Net) -> Vec<(&'static str, String)> {

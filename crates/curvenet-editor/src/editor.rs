@@ -1,11 +1,13 @@
-//! The editing state behind the server: the operation log with its undo cursor, the session the
-//! log was applied to, and the view of the pending state (re-opened after every change, so the
-//! deformers re-bind and frames show the edit). Nothing is written to disk before
+//! The editing state behind the server: the operation log with its undo cursor and the state
+//! of the edit after each step, the session, and the view of the pending state (re-opened after
+//! every change, so frames show the edit; each curvenet's deformer re-binds only when what its
+//! bind reads changed, from the session's [`BindCache`]). Nothing is written to disk before
 //! [`Editor::save`].
 
-use crate::ops::{self, Op, Refused};
+use crate::ops::{self, Op, Refused, Request};
 use crate::view::{Pose, View};
-use curvenet_session::Session;
+use curvenet_eval::BindCache;
+use curvenet_session::{Session, Snapshot};
 use serde_json::{json, Value};
 use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
@@ -35,40 +37,23 @@ fn fingerprint(path: &Path) -> Option<Fingerprint> {
     })
 }
 
-/// The layers an edit writes, as text: what undo must return to, byte for byte.
-#[derive(Clone, Debug, PartialEq)]
-struct Snapshot {
-    rig: String,
-    /// The animation layer, when the editor has one.
-    anim: Option<String>,
-}
-
-fn snapshot(session: &Session) -> Result<Snapshot, ApiError> {
-    Ok(Snapshot {
-        rig: session.layer_text()?,
-        anim: session.anim_layer_text()?,
-    })
-}
-
 pub struct Editor {
     stage: PathBuf,
-    layer: Option<PathBuf>,
-    /// Where animator adjustments are keyed (`--anim-layer`); without one they are refused.
-    anim_layer: Option<PathBuf>,
     session: Session,
     view: View,
+    /// Every curvenet's bound deformers of this session, by what their bind reads: the view
+    /// takes them from here, so an edit re-binds only what it changed and undo re-binds
+    /// nothing (within [`curvenet_eval::BINDS_PER_CURVENET`] states of a curvenet).
+    binds: BindCache,
     /// Every operation applied since open (saves included); `ops[..cursor]` are in effect.
     ops: Vec<Op>,
     cursor: usize,
-    /// The edited layers after `k` operations, for `k` in `0..=ops.len()`.
-    texts: Vec<Snapshot>,
+    /// The edit after `k` operations, for `k` in `0..=ops.len()`: undo and redo restore them.
+    states: Vec<Snapshot>,
     /// The files a save writes, as they were when read.
     watched: Vec<(PathBuf, Option<Fingerprint>)>,
     /// The edited layers as they are on disk (as opened, then as last saved).
     saved: Snapshot,
-    /// Once a save changed them, the files as the editor first read them (path, usda text):
-    /// undo rebuilds the session from there and replays the history, which outlives saves.
-    base: Vec<(PathBuf, String)>,
 }
 
 /// An API failure: an HTTP status and a one-line message.
@@ -111,21 +96,20 @@ impl Editor {
         layer: Option<&Path>,
         anim_layer: Option<&Path>,
     ) -> Result<Editor, ApiError> {
-        let session = open_session(stage, layer, anim_layer, &[])?;
-        let view = View::open(session.edit_stage(), &session.pending_layers()?)?;
-        let text = snapshot(&session)?;
+        let session = open_session(stage, layer, anim_layer)?;
+        let mut binds = BindCache::new();
+        let view = View::open(session.edit_stage(), &session.pending_layers()?, &mut binds)?;
+        let state = session.snapshot()?;
         let mut editor = Editor {
             stage: stage.to_path_buf(),
-            layer: layer.map(Path::to_path_buf),
-            anim_layer: anim_layer.map(Path::to_path_buf),
             session,
             view,
+            binds,
             ops: Vec::new(),
             cursor: 0,
-            saved: text.clone(),
-            texts: vec![text],
+            saved: state.clone(),
+            states: vec![state],
             watched: Vec::new(),
-            base: Vec::new(),
         };
         editor.watch();
         Ok(editor)
@@ -157,8 +141,15 @@ impl Editor {
         Ok(self.session.layer_text()?)
     }
 
+    /// The stage the pending edit composes on and its unsaved layers (path, usda text): what a
+    /// reader opens to see what saving would leave ([`curvenet_session::Session::edit_stage`]).
+    pub fn pending(&self) -> Result<(PathBuf, Vec<(PathBuf, String)>), ApiError> {
+        let stage = self.session.edit_stage().to_path_buf();
+        Ok((stage, self.session.pending_layers()?))
+    }
+
     fn dirty(&self) -> bool {
-        self.texts[self.cursor] != self.saved
+        !self.states[self.cursor].same_layers(&self.saved)
     }
 
     /// Where the editing stands, sent with every answer so the page never guesses.
@@ -181,14 +172,18 @@ impl Editor {
             // it blames; the edit that caused it stays, for the rigger to fix.
             "evalError": self.view.eval_error().map(|e| &e.message),
             "evalErrorPrim": self.view.eval_error().and_then(|e| e.prim.as_deref()),
+            // Per curvenet, the binds this session made (`binds`) and how long the last took
+            // (`lastBindMs`): what an edit cost; a bind found in the cache is not counted.
+            "binds": self.binds.stats(),
         })
     }
 
-    /// Re-opens the view on the pending state: the deformers re-bind, cached frames go. A
-    /// pending state that does not even read keeps the old view, with the reason as its error.
+    /// Re-opens the view on the pending state: cached frames go, and the deformers whose bind
+    /// inputs changed re-bind. A pending state that does not even read keeps the old view, with
+    /// the reason as its error.
     fn refresh(&mut self) -> Result<(), ApiError> {
         let pending = self.session.pending_layers()?;
-        match View::open(self.session.edit_stage(), &pending) {
+        match View::open(self.session.edit_stage(), &pending, &mut self.binds) {
             Ok(v) => self.view = v,
             Err(e) => self.view.fail(e.to_string()),
         }
@@ -293,83 +288,68 @@ impl Editor {
         self.view.prefetch()
     }
 
-    pub fn apply(&mut self, op: Op) -> Result<Value, ApiError> {
+    pub fn apply(&mut self, op: Request) -> Result<Value, ApiError> {
         // A gizmo drag is recorded as the key it makes, so undo and redo replay it exactly.
         let view = &mut self.view;
         let op = op.drag_to_adjust(|c, k, t| view.knot_frame(c, k, t))?;
         let result = ops::apply(&mut self.session, &op)?;
         self.ops.truncate(self.cursor);
-        self.texts.truncate(self.cursor + 1);
+        self.states.truncate(self.cursor + 1);
         self.ops.push(op);
-        self.texts.push(snapshot(&self.session)?);
+        self.states.push(self.session.snapshot()?);
         self.cursor += 1;
         self.refresh()?;
         Ok(result)
     }
 
+    /// Returns to the state before the last operation in effect: the session restores it (the
+    /// layer texts byte for byte) and the view takes the binds that go with it from the cache.
     pub fn undo(&mut self) -> Result<(), ApiError> {
         if self.cursor == 0 {
             return Err(ApiError::new(409, "nothing to undo"));
         }
-        let mut session = self.reopen()?;
-        for op in &self.ops[..self.cursor - 1] {
-            ops::apply(&mut session, op)?;
-        }
-        if snapshot(&session)? != self.texts[self.cursor - 1] {
-            // Replay is deterministic; a difference means the files changed under us.
-            return Err(ApiError::new(
-                409,
-                format!(
-                    "{}: changed on disk; undo cannot rebuild the earlier state",
-                    self.stage.display()
-                ),
-            ));
-        }
-        self.session = session;
-        self.cursor -= 1;
-        self.refresh()
+        self.step_to(self.cursor - 1)
     }
 
     pub fn redo(&mut self) -> Result<(), ApiError> {
-        let Some(op) = self.ops.get(self.cursor).cloned() else {
+        if self.cursor == self.ops.len() {
             return Err(ApiError::new(409, "nothing to redo"));
-        };
-        ops::apply(&mut self.session, &op)?;
-        self.cursor += 1;
-        if snapshot(&self.session)? != self.texts[self.cursor] {
-            return Err(ApiError::new(
-                500,
-                "redo did not reproduce the edit (a bug: please report)",
-            ));
         }
+        self.step_to(self.cursor + 1)
+    }
+
+    fn step_to(&mut self, k: usize) -> Result<(), ApiError> {
+        self.session.restore(&self.states[k])?;
+        self.cursor = k;
         self.refresh()
     }
 
-    /// The pending edit as `curvenet diff` reports it: the layer on disk against the layer now.
+    /// The pending edit as `curvenet diff` reports it: the layer on disk against the layer now,
+    /// both read from their text (nothing written).
     pub fn diff(&self) -> Result<Value, ApiError> {
-        let dir = tempfile::tempdir().map_err(|e| ApiError::new(500, e))?;
-        let (old, new) = (
-            dir.path().join("opened.usda"),
-            dir.path().join("edited.usda"),
-        );
-        let write = |p: &Path, t: &str| std::fs::write(p, t).map_err(|e| ApiError::new(500, e));
         // A layer new to this session starts empty: diff against an empty layer.
-        let opened = if self.saved.rig.trim().is_empty() {
-            "#usda 1.0\n"
-        } else {
-            &self.saved.rig
+        let opened = match self.saved.rig_text() {
+            t if t.trim().is_empty() => "#usda 1.0\n",
+            t => t,
         };
-        write(&old, opened)?;
-        write(&new, &self.texts[self.cursor].rig)?;
-        let changes = curvenet_diff::diff(&old, &new)?;
+        let now = self.states[self.cursor].rig_text();
+        let changes = curvenet_diff::diff_texts(self.layer_path(), opened, now)?;
         let text = self.session.pending_diff()?;
         Ok(json!({"changes": changes, "text": text}))
     }
 
-    /// `curvenet check` on the stage as saving would leave it.
-    pub fn check(&self) -> Result<Value, ApiError> {
-        let pending = self.session.pending_layers()?;
-        let report = curvenet_check::check_with_overrides(self.session.edit_stage(), &pending)?;
+    /// `curvenet check` on the stage as saving would leave it: on the view's evaluator, with
+    /// the deformers it bound, when it bound them all; else (a bind failed) read and bound again
+    /// to find every problem, as the CLI does.
+    pub fn check(&mut self) -> Result<Value, ApiError> {
+        let stage = self.session.edit_stage().to_path_buf();
+        let report = match self.view.evaluator() {
+            Some(e) => curvenet_check::check_evaluated(&stage, e)?,
+            None => {
+                let pending = self.session.pending_layers()?;
+                curvenet_check::check_with_overrides(&stage, &pending)?
+            }
+        };
         Ok(json!({"report": report, "lines": report.lines(), "pendingEdits": self.dirty()}))
     }
 
@@ -388,13 +368,10 @@ impl Editor {
                 ));
             }
         }
-        if self.base.is_empty() {
-            self.base = self.files_as_opened()?;
-        }
         let written = self.session.save()?;
-        self.saved = self.texts[self.cursor].clone();
+        self.saved = self.states[self.cursor].clone();
         self.session
-            .rebase(&self.saved.rig, self.saved.anim.as_deref());
+            .rebase(self.saved.rig_text(), self.saved.anim_text());
         self.watch();
         let names: Vec<String> = written.iter().map(|p| shown(p)).collect();
         let mut message = format!("saved {}", names.join(", "));
@@ -413,47 +390,6 @@ impl Editor {
     }
 }
 
-impl Editor {
-    /// A new session on the files as [`Editor::open`] read them (from [`Editor::files_as_opened`]
-    /// once a save changed them), with what is on disk now as its baseline.
-    fn reopen(&self) -> Result<Session, Refused> {
-        let (stage, layer, anim) = (
-            &self.stage,
-            self.layer.as_deref(),
-            self.anim_layer.as_deref(),
-        );
-        let mut session = open_session(stage, layer, anim, &self.base)?;
-        if !self.base.is_empty() {
-            session.rebase(&self.saved.rig, self.saved.anim.as_deref());
-        }
-        Ok(session)
-    }
-
-    /// The files a save may write, as the editor first read them: the edited layers' texts at
-    /// open, and the root layer a save may sublayer a new layer into when it is a text layer on
-    /// disk (a stage file the save writes new is not there yet; a package or binary crate root
-    /// is never written).
-    fn files_as_opened(&self) -> Result<Vec<(PathBuf, String)>, ApiError> {
-        let first = &self.texts[0];
-        let mut files = vec![(self.session.layer_path().to_path_buf(), first.rig.clone())];
-        if let (Some(p), Some(text)) = (self.session.anim_layer_path(), &first.anim) {
-            files.push((p.to_path_buf(), text.clone()));
-        }
-        let same = |a: &Path, b: &Path| {
-            std::fs::canonicalize(a)
-                .ok()
-                .is_some_and(|a| std::fs::canonicalize(b).is_ok_and(|b| a == b))
-        };
-        let root = self.session.edit_stage();
-        let text_root = root.exists() && curvenet_session::stage_file::rewritable_root(root);
-        if text_root && !files.iter().any(|(p, _)| same(p, root)) {
-            let text = curvenet_usd::rig::RigLayer::open_or_create(root)?.to_text()?;
-            files.push((root.to_path_buf(), text));
-        }
-        Ok(files)
-    }
-}
-
 /// `path` relative to the working directory when it lies under it, else as it is.
 fn shown(path: &Path) -> String {
     let cwd = std::env::current_dir()
@@ -469,9 +405,8 @@ fn open_session(
     stage: &Path,
     layer: Option<&Path>,
     anim_layer: Option<&Path>,
-    overrides: &[(PathBuf, String)],
 ) -> Result<Session, Refused> {
-    let session = Session::open_with_overrides(stage, layer, overrides)?;
+    let session = Session::open(stage, layer)?;
     Ok(match anim_layer {
         Some(a) => session.with_anim_layer(a)?,
         None => session,

@@ -11,7 +11,7 @@
 
 use crate::assets;
 use crate::editor::{ApiError, Editor};
-use crate::ops::Op;
+use crate::ops;
 use crate::view::Pose;
 use serde_json::{json, Value};
 use std::io::{Read, Write};
@@ -342,8 +342,9 @@ impl Server {
             (Method::Get, "/api/diff") => ok(ed.diff()?),
             (Method::Get, "/api/check") => ok(ed.check()?),
             (Method::Post, "/api/op") => {
-                let op: Op = serde_json::from_slice(body)
+                let op: Value = serde_json::from_slice(body)
                     .map_err(|e| ApiError::new(400, format!("op: {e}")))?;
+                let op = ops::Request::from_json(op)?;
                 let result = ed.apply(op)?;
                 ok(json!({"result": result, "status": ed.status()}))
             }

@@ -14,7 +14,7 @@
 //! (joint world positions) and `error` (why the evaluator could not run, in which case meshes
 //! are at rest).
 
-use curvenet_eval::{Deformed, EvalError, Evaluator};
+use curvenet_eval::{BindCache, Deformed, EvalError, Evaluator};
 use curvenet_model::{AnimMap, DeformerMethod, Param, ParamValue, Scene};
 use curvenet_profile::deformer::{Reach, ReachField};
 use curvenet_usd::{settings, tokens, StageReader, UsdError};
@@ -110,9 +110,14 @@ fn evaluate(e: &mut Evaluator, time: f64, pose: Pose) -> Result<Evaluated, EvalE
 }
 
 impl View {
-    /// The stage with `pending` layers (path, usda text) read in place of their files.
-    pub fn open(stage: &Path, pending: &[(PathBuf, String)]) -> Result<View, UsdError> {
-        let (source, problem, warnings) = match Evaluator::open_with_overrides(stage, pending) {
+    /// The stage with `pending` layers (path, usda text) read in place of their files; each
+    /// curvenet's deformer comes from `binds` when what its bind reads is unchanged.
+    pub fn open(
+        stage: &Path,
+        pending: &[(PathBuf, String)],
+        binds: &mut BindCache,
+    ) -> Result<View, UsdError> {
+        let (source, problem, warnings) = match Evaluator::open_cached(stage, pending, binds) {
             Ok(e) => {
                 let warnings = e.warnings().to_vec();
                 (Source::Bound(Box::new(e)), None, warnings)
@@ -147,6 +152,15 @@ impl View {
 
     pub fn eval_error(&self) -> Option<&EvalProblem> {
         self.problem.as_ref()
+    }
+
+    /// The evaluator of the pending state, when it bound every deformer (and nothing since
+    /// marked the view as failed).
+    pub fn evaluator(&mut self) -> Option<&mut Evaluator> {
+        match (&mut self.source, &self.problem) {
+            (Source::Bound(e), None) => Some(e),
+            _ => None,
+        }
     }
 
     /// The frame an adjustment of `knot` of `curvenet` acts in at `time`, on the pending state

@@ -1,6 +1,7 @@
 //! The view on its own, without a server.
 
 use curvenet_editor::view::{Pose, View};
+use curvenet_eval::BindCache;
 use std::path::PathBuf;
 
 fn arm() -> PathBuf {
@@ -9,7 +10,7 @@ fn arm() -> PathBuf {
 
 #[test]
 fn prefetch_evaluates_the_frame_playback_asks_for_next() {
-    let mut view = View::open(&arm(), &[]).unwrap();
+    let mut view = View::open(&arm(), &[], &mut BindCache::new()).unwrap();
     assert!(!view.prefetch(), "nothing asked for, nothing to prefetch");
     view.frame(24.0, Pose::Deformed).unwrap();
     assert!(view.prefetch(), "frame 25");
@@ -19,7 +20,7 @@ fn prefetch_evaluates_the_frame_playback_asks_for_next() {
     assert!(view.prefetch(), "frame 1");
     assert!(!view.prefetch());
     // What it cached is what evaluating the frame afresh gives.
-    let mut fresh = View::open(&arm(), &[]).unwrap();
+    let mut fresh = View::open(&arm(), &[], &mut BindCache::new()).unwrap();
     for t in [25.0, 1.0] {
         let prefetched = view.frame(t, Pose::Deformed).unwrap();
         assert_eq!(

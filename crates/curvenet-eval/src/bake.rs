@@ -15,6 +15,10 @@ use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+mod motion;
+pub use motion::Motion;
+use motion::MotionPlan;
+
 /// What a bake did, for the CLI's report.
 #[derive(Clone, Debug, serde::Serialize)]
 #[serde(rename_all = "camelCase")]
@@ -52,6 +56,8 @@ pub struct Sampling {
     /// Time codes between samples: 1 samples every time code, whatever the stage's
     /// `timeCodesPerSecond`; 0.25 four times per time code (motion blur).
     pub step: f64,
+    /// Velocities and accelerations written beside the points (see [`Motion`]).
+    pub motion: Motion,
 }
 
 impl Default for Sampling {
@@ -59,6 +65,7 @@ impl Default for Sampling {
         Sampling {
             range: None,
             step: 1.0,
+            motion: Motion::default(),
         }
     }
 }
@@ -68,7 +75,7 @@ impl Sampling {
     pub fn frames(start: f64, end: f64) -> Sampling {
         Sampling {
             range: Some((start, end)),
-            step: 1.0,
+            ..Sampling::default()
         }
     }
 }
@@ -262,6 +269,10 @@ struct Job {
     moved: Vec<Moved>,
     /// The SkelRoots above the baked prims, which the bake retypes and bounds afresh.
     roots: Vec<ModelPrims>,
+    /// What is derived for motion blur, and how (see [`motion`]).
+    motion: MotionPlan,
+    /// Warnings of the bake's own, beside the evaluator's.
+    warnings: Vec<String>,
 }
 
 impl Job {
@@ -300,12 +311,15 @@ impl Job {
             .filter(|d| !matches!(d, Deformed::Mesh(m) if moved.contains(&Moved::Mesh(*m))))
             .collect();
         let mut job = Job {
+            motion: MotionPlan::new(&eval, sampling),
             eval,
             frames,
             deformed,
             moved,
             roots: Vec::new(),
+            warnings: Vec::new(),
         };
+        job.plan_motion(stage)?;
         let baked: Vec<String> = job.slots(0).into_iter().map(|p| p.path).collect();
         let reader = job.eval.reader();
         job.roots = reader
@@ -394,7 +408,50 @@ impl Job {
                 ..BakedPrim::default()
             },
         });
+        let points = points
+            .enumerate()
+            .map(|(i, p)| self.motion.series(p, i, capacity));
         points.chain(moved).collect()
+    }
+
+    /// Decides which point slots get velocities: all but those whose topology changes over
+    /// time, which get a warning instead.
+    fn plan_motion(&mut self, stage: &Path) -> Result<(), EvalError> {
+        if !self.motion.motion.any() {
+            return Ok(());
+        }
+        let paths: Vec<String> = self.slots(0).into_iter().map(|p| p.path).collect();
+        for path in paths.iter().take(self.deformed.len()) {
+            let varies = self.eval.reader_ref().topology_varies(path)?;
+            if varies {
+                self.warn(format!(
+                    "{}: {path}: its topology changes over time, so no velocities are written \
+                     for it (its points do not correspond from one sample to the next)",
+                    stage.display()
+                ));
+            }
+            self.motion.moving.push(!varies);
+        }
+        Ok(())
+    }
+
+    /// Records a warning once (each chunk of a bake may find the same).
+    fn warn(&mut self, warning: String) {
+        if !self.warnings.contains(&warning) {
+            self.warnings.push(warning);
+        }
+    }
+
+    /// The baked point slots' points at `time`, in slot order: a sample the differences read
+    /// beyond the written ones.
+    fn points_at(&mut self, time: f64) -> Result<Vec<Vec<Vec3>>, EvalError> {
+        let frame = self.eval.evaluate(time)?;
+        Ok(frame
+            .prims
+            .into_iter()
+            .filter(|(d, _, _)| self.deformed.contains(d))
+            .map(|(_, points, _)| points)
+            .collect())
     }
 
     /// Evaluates `frames` for the file `out`, asking `progress` after each whether to go on.
@@ -409,6 +466,11 @@ impl Job {
         let clock = Instant::now();
         let mut baked = self.slots(frames.len());
         let mut hints = vec![Vec::with_capacity(frames.len()); self.roots.len()];
+        let (before, after) = self.motion.padding(frames);
+        let before = before
+            .into_iter()
+            .map(|t| self.points_at(t))
+            .collect::<Result<Vec<_>, _>>()?;
         for (i, &t) in frames.iter().enumerate() {
             let frame = self.eval.evaluate(t)?;
             // The frame lists every deformed prim, rigid meshes included; the slots skip those.
@@ -435,6 +497,14 @@ impl Job {
                     total: frames.len(),
                 });
             }
+        }
+        let after = after
+            .into_iter()
+            .map(|t| self.points_at(t))
+            .collect::<Result<Vec<_>, _>>()?;
+        let (points, _) = baked.split_at_mut(self.deformed.len());
+        for warning in self.motion.derive(stage, points, &before, &after) {
+            self.warn(warning);
         }
         seconds.evaluate += clock.elapsed().as_secs_f64();
         Ok(self.layer(stage, frames, baked, hints))
@@ -495,7 +565,13 @@ impl Job {
             points_per_frame: self.points_per_frame(),
             clips,
             seconds,
-            warnings: self.eval.warnings().to_vec(),
+            warnings: self
+                .eval
+                .warnings()
+                .iter()
+                .chain(&self.warnings)
+                .cloned()
+                .collect(),
         }
     }
 }

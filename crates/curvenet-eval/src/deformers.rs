@@ -25,16 +25,13 @@ impl Bound {
             .map_err(|e| wire_error(file, prim, &e))
     }
 
-    /// Binds the profile deformer of curvenet `prim` to `mesh` (rest points, in its own space);
-    /// `to_mesh` carries the curvenet's points into that space.
-    pub(crate) fn profile(
-        file: &Path,
-        prim: &str,
-        mesh_path: &str,
+    /// What the profile bind of `net` on `mesh` reads besides the mesh: the curvenet carried
+    /// into the mesh's space by `to_mesh`, and the options the rig implies.
+    pub(crate) fn profile_inputs(
         mesh: &MeshPrim,
         net: &Curvenet,
         to_mesh: DMat4,
-    ) -> Result<Bound, EvalError> {
+    ) -> (Curvenet, DeformerOptions) {
         let mut in_mesh = net.clone();
         for p in &mut in_mesh.points {
             *p = to_mesh.transform_point3(p.as_dvec3()).as_vec3();
@@ -49,7 +46,20 @@ impl Bound {
             },
             ..crate::profile_options(mesh, net)
         };
-        ProfileDeformer::bind(&mesh.mesh, &in_mesh, &options)
+        (in_mesh, options)
+    }
+
+    /// Binds the profile deformer of curvenet `prim` to `mesh` (rest points, in its own space),
+    /// with what [`Bound::profile_inputs`] made of it.
+    pub(crate) fn profile(
+        file: &Path,
+        prim: &str,
+        mesh_path: &str,
+        mesh: &MeshPrim,
+        in_mesh: &Curvenet,
+        options: &DeformerOptions,
+    ) -> Result<Bound, EvalError> {
+        ProfileDeformer::bind(&mesh.mesh, in_mesh, options)
             .map(|d| Bound::Profile(Box::new(d)))
             .map_err(|e| profile_error(file, prim, mesh_path, &e))
     }

@@ -1,3 +1,4 @@
+use crate::binds::{BindCache, BindKey};
 use crate::deformers::Bound;
 use crate::pose::{apply_adjustment, knot_rotation, SkelPose};
 use crate::EvalError;
@@ -6,6 +7,7 @@ use curvenet_model::{AnimMap, DeformerMethod, Scene, SkelBinding};
 use curvenet_usd::{tokens, StageReader, UsdError};
 use glam::{DMat4, Vec3};
 use std::path::Path;
+use std::sync::Arc;
 
 // What tools that show a rig ask of it besides frames (skinning alone, the profile frames).
 pub(crate) mod inspect;
@@ -65,8 +67,8 @@ pub struct Evaluator {
     point_blend_drivers: Vec<skinning::BlendDriver>,
     /// Per mesh with face-varying normals, the binding they are skinned with.
     normal_bindings: Vec<Option<SkelBinding>>,
-    /// Per curvenet, its bound deformer.
-    deformers: Vec<Option<Bound>>,
+    /// Per curvenet, its bound deformer (shared with the [`BindCache`] it came from).
+    deformers: Vec<Option<Arc<Bound>>>,
     /// Per mesh, the curvenets in `deformers` that deform it, in `curvenet:order` then path
     /// order.
     mesh_deformers: Vec<Vec<usize>>,
@@ -85,6 +87,17 @@ impl Evaluator {
     pub fn open_with_overrides(
         path: &Path,
         overrides: &[(std::path::PathBuf, String)],
+    ) -> Result<Evaluator, EvalError> {
+        Evaluator::open_cached(path, overrides, &mut BindCache::new())
+    }
+
+    /// [`Evaluator::open_with_overrides`] taking each curvenet's bound deformer from `binds`
+    /// when what its bind reads is unchanged, and keeping the new ones there: an editing session
+    /// re-opens its evaluator after an edit and re-binds only what the edit changed.
+    pub fn open_cached(
+        path: &Path,
+        overrides: &[(std::path::PathBuf, String)],
+        binds: &mut BindCache,
     ) -> Result<Evaluator, EvalError> {
         let mut reader = StageReader::open_with_overrides(path, overrides)?;
         let scene = reader.read_scene()?;
@@ -122,7 +135,7 @@ impl Evaluator {
                 u.reason
             )
         }));
-        let deformers = bind_deformers(&mut reader, &scene, path, &mut warnings)?;
+        let deformers = bind_deformers(&mut reader, &scene, path, &mut warnings, binds)?;
         let mesh_deformers = scene
             .meshes
             .iter()
@@ -163,6 +176,12 @@ impl Evaluator {
 
     pub fn reader_ref(&self) -> &StageReader {
         &self.reader
+    }
+
+    /// The reader and the scene it read, together: for tools that read more of the stage
+    /// about the scene (`check`) without reading it again.
+    pub fn reader_and_scene(&mut self) -> (&mut StageReader, &Scene) {
+        (&mut self.reader, &self.scene)
     }
 
     /// Things a user should know that do not stop evaluation (one line each).
@@ -586,14 +605,18 @@ pub fn default_frames(reader: &StageReader, scene: &Scene) -> Result<Vec<f64>, U
     Ok(curvenet_model::frames_between(lo.floor(), hi.ceil()))
 }
 
-/// Binds every curvenet's deformer to the mesh it names, once. A profile deformer is bound in
-/// the mesh's space with the transforms at the stage's start time (the drawn pose).
+/// Binds every curvenet's deformer to the mesh it names, once (or takes it from `binds`). A
+/// profile deformer is bound in the mesh's space with the transforms at the stage's start time
+/// (the drawn pose).
 fn bind_deformers(
     reader: &mut StageReader,
     scene: &Scene,
     path: &Path,
     warnings: &mut Vec<String>,
-) -> Result<Vec<Option<Bound>>, EvalError> {
+    binds: &mut BindCache,
+) -> Result<Vec<Option<Arc<Bound>>>, EvalError> {
+    // One copy of each mesh's rest geometry for the keys of all its curvenets.
+    let mut mesh_bits = vec![None; scene.meshes.len()];
     let mut out = Vec::with_capacity(scene.curvenets.len());
     for c in &scene.curvenets {
         let Some(surface) = &c.surface else {
@@ -620,9 +643,12 @@ fn bind_deformers(
             continue;
         };
         out.push(Some(match c.curvenet.deformer {
-            DeformerMethod::Wire => Bound::wire(path, &c.path, &c.curvenet)?,
+            DeformerMethod::Wire => binds
+                .get_or_bind(BindKey::wire(&c.path, &c.curvenet), || {
+                    Bound::wire(path, &c.path, &c.curvenet)
+                })?,
             DeformerMethod::Profile => {
-                let Some(mesh) = scene.meshes.iter().find(|m| &m.path == surface) else {
+                let Some(m) = scene.meshes.iter().position(|m| &m.path == surface) else {
                     return Err(UsdError::property(
                         path,
                         &c.path,
@@ -631,10 +657,18 @@ fn bind_deformers(
                     )
                     .into());
                 };
+                let mesh = &scene.meshes[m];
                 let t = scene.time.start;
                 let to_mesh = reader.local_to_world(surface, t)?.inverse()
                     * reader.local_to_world(&c.path, t)?;
-                Bound::profile(path, &c.path, surface, mesh, &c.curvenet, to_mesh)?
+                let (in_mesh, options) = Bound::profile_inputs(mesh, &c.curvenet, to_mesh);
+                let bits = mesh_bits[m]
+                    .get_or_insert_with(|| binds.mesh_bits(&mesh.mesh))
+                    .clone();
+                let key = BindKey::profile(&c.path, mesh, bits, &in_mesh, &options);
+                binds.get_or_bind(key, || {
+                    Bound::profile(path, &c.path, surface, mesh, &in_mesh, &options)
+                })?
             }
         }));
     }

@@ -13,13 +13,16 @@
 //! curvenet, both naming the file, prim and property.
 
 pub mod bake;
+mod binds;
 mod deformers;
 mod error;
 mod evaluator;
 mod pose;
 pub mod refine;
+pub mod report;
 mod rig_options;
 
+pub use binds::{BindCache, BindStats, BINDS_PER_CURVENET};
 pub use curvenet_usd::UsdError;
 pub use error::EvalError;
 pub use evaluator::inspect::{CurvenetEffect, SegmentAxes, SideAxes};

@@ -27,7 +27,7 @@ pub(crate) struct AnimEdit {
     /// Whether anything was keyed (only then does saving write it).
     pub(crate) edited: bool,
     /// Adjustment prims this session defined, by (curvenet, knot).
-    made: BTreeMap<(String, u32), String>,
+    pub(crate) made: BTreeMap<(String, u32), String>,
 }
 
 impl AnimEdit {

@@ -16,11 +16,17 @@
 //! its SkelRoot) and its rest pose; [`Session::joint_names`] lists the joints a curvenet binds
 //! to, which every face names as riggers type them ([`curvenet_author::resolve_joint`]).
 //!
-//! Every face (CLI verbs, editor, Python) builds an [`Op`] and calls [`Session::apply`]. The
+//! Every face (CLI verbs, editor, Python) builds an [`Op`] and calls [`Session::apply`]: the CLI
+//! from its flags with [`parse`]'s parsers, the editor and Python by deserialising its JSON form
+//! (`{"op": "slide", "curvenet": ..., "knot": 3, "by": [0, 0, 0.05]}`), read through the same
+//! parsers, so each argument is checked once, in one place. The
 //! session keeps what it stored, so a later [`Session::load`] continues from the edit, and
 //! [`Session::pending_layers`] hands the unsaved layers to readers that preview them
 //! (`StageReader::open_with_overrides`, `Evaluator::open_with_overrides`) on
 //! [`Session::edit_stage`].
+//!
+//! [`Session::snapshot`] and [`Session::restore`] return to an earlier state of the edit (an
+//! editor's undo and redo) without replaying what led there.
 //!
 //! A new layer is sublayered into the stage's root layer on save when that root is a text
 //! layer; a character asset handed over as a package (`.usdz`) or a binary crate file is never
@@ -31,13 +37,18 @@
 mod anim;
 mod naming;
 mod op;
+mod op_json;
+pub mod parse;
 mod session;
+mod snapshot;
 pub mod stage_file;
 
 pub use anim::NO_ANIM_LAYER;
 pub use curvenet_usd::anim::AdjustValues;
 pub use naming::{JointSearch, NewCurvenet, NEW_CURVENET_STEM};
 pub use op::{NetCounts, Op, OpDetail, OpOutcome, SplitPoint};
+pub use op_json::OpJsonError;
 pub use session::{
     EditError, Loaded, Session, SkinSource, NO_LAYER_FOR_BINARY, NO_LAYER_FOR_PACKAGE,
 };
+pub use snapshot::Snapshot;

@@ -21,7 +21,12 @@ pub enum SplitPoint {
 }
 
 /// An authoring operation on one curvenet. Positions, offsets and planes are in world space.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Its JSON form (serde) is the editor page's: `{"op": "slide", "curvenet": "/Arm/Net", "knot":
+/// 3, "by": [0, 0, 0.05]}`, the variant's name in kebab case under `op`; reading it checks the
+/// arguments as the CLI's flags are checked ([`crate::parse`]).
+#[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(try_from = "crate::op_json::OpJson", into = "crate::op_json::OpJson")]
 pub enum Op {
     /// Starts a new curvenet on `mesh`; `deformer` (`profile` | `wire`) and `rest_pose`
     /// (`projection` | `preceding`) are authored when given. Without a rest pose, one on a

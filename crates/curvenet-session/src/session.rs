@@ -8,6 +8,7 @@ use curvenet_usd::{StageReader, UsdError};
 use glam::{DMat4, Vec3};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// An edit that could not be made. Nothing has been written when one is returned.
 #[derive(Debug, thiserror::Error)]
@@ -30,8 +31,10 @@ pub enum EditError {
 pub struct Loaded {
     pub path: String,
     pub net: BoundCurvenet,
-    /// The mesh, in the curvenet prim's local space.
-    pub surface: Surface,
+    /// The mesh, in the curvenet prim's local space. Shared: no edit changes it, and a copy of
+    /// a 50k-point surface (its BVH included) per edit and per undo snapshot would cost more
+    /// than the edit.
+    pub surface: Arc<Surface>,
     pub mesh: String,
     /// The skeleton the knots bind to: the curvenet's own, else its mesh's.
     pub skeleton: Option<String>,
@@ -83,7 +86,7 @@ pub struct Session {
     stage: PathBuf,
     pub(crate) reader: StageReader,
     scene: Scene,
-    layer: RigLayer,
+    pub(crate) layer: RigLayer,
     /// The root layer saving sublayers new layers into, and the stage readers of the pending
     /// edit open ([`Session::edit_stage`]): the stage as opened, or the stage file beside the
     /// edit layer when the stage's root is not ours to rewrite ([`crate::stage_file`]).
@@ -100,9 +103,9 @@ pub struct Session {
     warnings: Vec<String>,
     /// The curvenets stored in this session, as stored: the stage as opened does not show them,
     /// and a later [`Session::load`] must continue from the edit.
-    edited: BTreeMap<String, Loaded>,
+    pub(crate) edited: BTreeMap<String, Loaded>,
     /// Curvenets deleted in this session, which the stage as opened still shows.
-    deleted: BTreeSet<String>,
+    pub(crate) deleted: BTreeSet<String>,
     /// The root layer's text with the edit layer sublayered, made once: no edit changes it,
     /// and a root holding a character's meshes is megabytes of text.
     pub(crate) pending_root: std::cell::OnceCell<String>,
@@ -495,7 +498,7 @@ impl Session {
         Ok(Loaded {
             path: curvenet.to_string(),
             net,
-            surface,
+            surface: Arc::new(surface),
             mesh,
             skeleton: skel_index.map(|s| self.scene.skeletons[s].path.clone()),
             world_to_local,
@@ -550,7 +553,7 @@ impl Session {
         Ok(Loaded {
             path: curvenet.to_string(),
             net,
-            surface,
+            surface: Arc::new(surface),
             mesh: mesh.to_string(),
             skeleton: skel.map(|s| self.scene.skeletons[s].path.clone()),
             world_to_local,

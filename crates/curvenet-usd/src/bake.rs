@@ -1,6 +1,6 @@
 //! Writing a baked layer: it sublayers the input (by relative path) and carries `over` specs with
-//! `points` (and `extent`, and per-point normals where the input has them) sampled at every baked
-//! frame, or for prims UsdSkel moves as a whole, `xformOp:transform`. The skinning that produced
+//! `points` (and `extent`, and per-point normals where the input has them, and `velocities` and
+//! `accelerations` when asked for) sampled at every baked frame, or for prims UsdSkel moves as a whole, `xformOp:transform`. The skinning that produced
 //! the points is switched off in the baked layer (SkelRoots retyped `Xform` as
 //! `UsdSkel.BakeSkinning` does, and per prim no skeleton bound, influences blocked), so a
 //! UsdSkel-aware consumer does not deform the prims a second time.
@@ -12,8 +12,8 @@
 use crate::error::UsdError;
 use crate::layer::{LayerFile, LayerHeader, Specs};
 use crate::tokens::{
-    self, EXTENT, JOINT_INDICES, JOINT_WEIGHTS, POINTS, SKEL_SKELETON, XFORM_OP_ORDER,
-    XFORM_OP_TRANSFORM,
+    self, ACCELERATIONS, EXTENT, JOINT_INDICES, JOINT_WEIGHTS, POINTS, SKEL_SKELETON, VELOCITIES,
+    XFORM_OP_ORDER, XFORM_OP_TRANSFORM,
 };
 use crate::value::to_gf_vec3f;
 use curvenet_geom::xform::to_usd_rows;
@@ -38,6 +38,12 @@ pub struct BakedPrim {
     pub transforms: Vec<DMat4>,
     /// The normals attribute to rewrite (e.g. `primvars:normals`) and its samples per frame.
     pub normals: Option<(String, Vec<Vec<Vec3>>)>,
+    /// UsdGeom `velocities` (units per second) per frame, for renderers' motion blur: `Some`
+    /// when the bake writes them for this prim (empty in a layer without samples, where the
+    /// clip manifest still declares them).
+    pub velocities: Option<Vec<Vec<Vec3>>>,
+    /// UsdGeom `accelerations` (units per second squared) per frame, as `velocities`.
+    pub accelerations: Option<Vec<Vec<Vec3>>>,
     /// Whether the input skins this prim (its binding is then blocked in the baked layer).
     pub was_skinned: bool,
 }
@@ -207,6 +213,12 @@ fn varying(mesh: &BakedPrim) -> Vec<(String, &'static str)> {
     if let Some((name, _)) = &mesh.normals {
         v.push((name.clone(), "normal3f[]"));
     }
+    if mesh.velocities.is_some() {
+        v.push((VELOCITIES.to_string(), "vector3f[]"));
+    }
+    if mesh.accelerations.is_some() {
+        v.push((ACCELERATIONS.to_string(), "vector3f[]"));
+    }
     v
 }
 
@@ -343,6 +355,15 @@ fn write_samples(
     if let Some((name, normals)) = mesh.normals {
         s.attribute(&mesh.path, &name, "normal3f[]")?
             .set_samples(samples(frames, normals.into_iter().map(into_usd_points)));
+    }
+    for (name, values) in [
+        (VELOCITIES, mesh.velocities),
+        (ACCELERATIONS, mesh.accelerations),
+    ] {
+        if let Some(values) = values {
+            s.attribute(&mesh.path, name, "vector3f[]")?
+                .set_samples(samples(frames, values.into_iter().map(into_usd_points)));
+        }
     }
     Ok(())
 }

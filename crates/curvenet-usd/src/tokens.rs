@@ -54,6 +54,8 @@ pub const XFORM_OP_ROTATE_XYZ: &str = "xformOp:rotateXYZ";
 pub const XFORM_OP_SCALE: &str = "xformOp:scale";
 pub const FACE_VERTEX_COUNTS: &str = "faceVertexCounts";
 pub const FACE_VERTEX_INDICES: &str = "faceVertexIndices";
+/// A BasisCurves' or NurbsCurves' vertices per curve: its topology.
+pub const CURVE_VERTEX_COUNTS: &str = "curveVertexCounts";
 pub const SUBDIVISION_SCHEME: &str = "subdivisionScheme";
 pub const INTERPOLATE_BOUNDARY: &str = "interpolateBoundary";
 pub const TRIANGLE_SUBDIVISION_RULE: &str = "triangleSubdivisionRule";

@@ -4,9 +4,8 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
-use curvenet_author::{HandleSizing, Options, SnapTolerance};
-use curvenet_model::Basis;
-use curvenet_session::{Op, OpDetail, OpOutcome, Session, SplitPoint};
+use curvenet_author::Options;
+use curvenet_session::{parse, Op, OpDetail, OpOutcome, Session};
 use glam::{DVec3, Vec3};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -240,67 +239,25 @@ Examples:
   curvenet set shot.usda /Arm/ElbowNet curvenet:envelope=0.5 --layer rig.usda
   curvenet set shot.usda /Arm/ElbowNet curvenet:deformer=wire curvenet:wire:splineScales=[1,1,2,1]";
 
-/// `NAME=VALUE` pairs as the session's settings.
-fn settings(values: &[String]) -> Result<Vec<(curvenet_model::Param, curvenet_model::ParamValue)>> {
-    use curvenet_usd::settings::{param_named, parse_text};
-    values
-        .iter()
-        .map(|nv| {
-            let (name, value) = nv
-                .split_once('=')
-                .with_context(|| format!("{nv}: expected NAME=VALUE"))?;
-            let p = param_named(name.trim())
-                .with_context(|| format!("{name}: not a curvenet setting (see --help)"))?;
-            let v = parse_text(p, value).map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-            Ok((p, v))
-        })
-        .collect()
+/// A library parser's refusal as the CLI's error (the message names the flag).
+fn flag<T>(r: Result<T, String>) -> Result<T> {
+    r.map_err(anyhow::Error::msg)
 }
 
-/// `X,Y,Z` as three finite numbers, parsed at the precision they are authored in.
-fn components<T>(s: &str, flag: &str) -> Result<[T; 3]>
-where
-    T: std::str::FromStr + Copy + Into<f64>,
-    T::Err: std::error::Error + Send + Sync + 'static,
-{
-    let v: Vec<T> = s
-        .split(',')
-        .map(|x| x.trim().parse::<T>())
-        .collect::<Result<_, _>>()
-        .with_context(|| format!("--{flag} {s}: expected X,Y,Z"))?;
-    match v.as_slice() {
-        [x, y, z] if v.iter().all(|&c| c.into().is_finite()) => Ok([*x, *y, *z]),
-        _ => bail!("--{flag} {s}: expected three finite numbers X,Y,Z"),
-    }
-}
-
-fn vec3(s: &str, flag: &str) -> Result<Vec3> {
-    components::<f32>(s, flag).map(Vec3::from)
+fn vec3(s: &str, name: &str) -> Result<Vec3> {
+    flag(parse::vec3_text(s, &format!("--{name}")))
 }
 
 /// [`vec3`] in double precision (adjustment values are keyed as doubles where USD has them).
-pub(crate) fn dvec3(s: &str, flag: &str) -> Result<DVec3> {
-    components::<f64>(s, flag).map(DVec3::from)
+pub(crate) fn dvec3(s: &str, name: &str) -> Result<DVec3> {
+    flag(parse::dvec3_text(s, &format!("--{name}")))
 }
 
 fn draw_options(o: &DrawOptions) -> Result<Options> {
-    let sizing = match o.sizing.as_str() {
-        "local" => HandleSizing::default(),
-        "thesis" => HandleSizing::Thesis,
-        other => match other.parse::<f32>() {
-            Ok(r) if r.is_finite() && r >= 0.0 => HandleSizing::Absolute(r),
-            _ => bail!("--sizing {other}: expected local, thesis or a length"),
-        },
-    };
-    let snap = match o.tolerance {
-        None => SnapTolerance::default(),
-        Some(d) if d.is_finite() && d >= 0.0 => SnapTolerance::Absolute(d),
-        Some(d) => bail!("--tolerance {d}: expected a length of 0 or more"),
-    };
     Ok(Options {
-        snap,
+        snap: flag(parse::tolerance(o.tolerance, "--tolerance"))?,
         merge: o.merge,
-        sizing,
+        sizing: flag(parse::sizing(&o.sizing, "--sizing"))?,
     })
 }
 
@@ -309,10 +266,10 @@ fn read_strokes(path: &Path) -> Result<Vec<(Vec3, Vec3)>> {
         .with_context(|| format!("{}: cannot read", path.display()))?;
     let raw: Vec<[[f32; 3]; 2]> = serde_json::from_str(&text)
         .with_context(|| format!("{}: expected [[[x,y,z],[x,y,z]], ...]", path.display()))?;
-    Ok(raw
-        .into_iter()
-        .map(|[a, b]| (Vec3::from(a), Vec3::from(b)))
-        .collect())
+    let what = format!("{} (--strokes)", path.display());
+    raw.into_iter()
+        .map(|[a, b]| flag(parse::vec3(a, &what).and_then(|a| Ok((a, parse::vec3(b, &what)?)))))
+        .collect()
 }
 
 pub fn run(cmd: EditCommand) -> Result<ExitCode> {
@@ -356,11 +313,7 @@ fn to_op(cmd: &EditCommand, common: &Common) -> Result<Op> {
         } => Op::Create {
             curvenet,
             mesh: mesh.clone(),
-            basis: if basis == "catmullRom" {
-                Basis::CatmullRom
-            } else {
-                Basis::Bezier
-            },
+            basis: flag(parse::basis(basis))?,
             deformer: deformer.clone(),
             rest_pose: rest_pose.clone(),
         },
@@ -388,9 +341,11 @@ fn to_op(cmd: &EditCommand, common: &Common) -> Result<Op> {
             curvenet,
             spline: *spline,
             at: match (at, near) {
-                (Some(t), None) => SplitPoint::Parameter(*t),
-                (None, Some(p)) => SplitPoint::Near(vec3(p, "near")?),
-                _ => bail!("split needs --at T or --near X,Y,Z"),
+                (None, None) => bail!("split needs --at T or --near X,Y,Z"),
+                (at, near) => {
+                    let near = near.as_deref().map(|p| vec3(p, "near")).transpose()?;
+                    flag(parse::split_point(*at, near))?
+                }
             },
         },
         EditCommand::DeleteSpline { spline, .. } => Op::DeleteSpline {
@@ -418,10 +373,10 @@ fn to_op(cmd: &EditCommand, common: &Common) -> Result<Op> {
         } => Op::Mirror {
             curvenet,
             splines: splines.clone(),
-            plane: match (normal, point) {
-                (Some(n), Some(p)) => Some((vec3(n, "normal")?, vec3(p, "point")?)),
-                _ => None,
-            },
+            plane: flag(parse::mirror_plane(
+                normal.as_deref().map(|n| vec3(n, "normal")).transpose()?,
+                point.as_deref().map(|p| vec3(p, "point")).transpose()?,
+            ))?,
         },
         EditCommand::Bind {
             knots,
@@ -436,13 +391,7 @@ fn to_op(cmd: &EditCommand, common: &Common) -> Result<Op> {
             knots: knots.clone(),
             joints: joints
                 .iter()
-                .map(|j| match j.rsplit_once('=') {
-                    Some((name, w)) => w
-                        .parse::<f32>()
-                        .map(|w| (name.to_string(), w))
-                        .with_context(|| format!("--joint {j}: the weight is not a number")),
-                    None => Ok((j.clone(), 1.0)),
-                })
+                .map(|j| flag(parse::joint_weight_text(j, "--joint")))
                 .collect::<Result<_>>()?,
         },
         EditCommand::Unbind { knots, joints, .. } => Op::Unbind {
@@ -452,7 +401,10 @@ fn to_op(cmd: &EditCommand, common: &Common) -> Result<Op> {
         },
         EditCommand::Set { values, .. } => Op::Set {
             curvenet,
-            values: settings(values)?,
+            values: values
+                .iter()
+                .map(|nv| flag(parse::setting_text(nv)))
+                .collect::<Result<_>>()?,
         },
     })
 }

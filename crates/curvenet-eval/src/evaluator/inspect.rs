@@ -121,7 +121,7 @@ impl Evaluator {
         c: usize,
         time: f64,
     ) -> Result<Option<Vec<SegmentAxes>>, EvalError> {
-        let Some(Some(Bound::Profile(_))) = self.deformers.get(c) else {
+        let Some(Some(Bound::Profile(_))) = self.deformers.get(c).map(|d| d.as_deref()) else {
             return Ok(None);
         };
         let prim = &self.scene.curvenets[c];
@@ -153,7 +153,8 @@ impl Evaluator {
             .iter()
             .map(|q| to_mesh.transform_point3(q.as_dvec3()).as_vec3())
             .collect();
-        let Some(Some(Bound::Profile(profile))) = self.deformers.get(c) else {
+        let Some(Some(Bound::Profile(profile))) = self.deformers.get(c).map(|d| d.as_deref())
+        else {
             return Ok(None);
         };
         let layer = incoming.as_deref().map(|p| (p, rest_pose));

@@ -72,4 +72,20 @@ impl StageReader {
         Ok(self.value(path, tokens::JOINT_INDICES, None)?.is_some()
             || self.unskinnable_place(path).is_none())
     }
+
+    /// Whether `prim`'s topology is animated (its face or curve vertex counts or indices have
+    /// more than one time sample): its points then do not correspond from one sample to the
+    /// next, so no velocity can be derived from them.
+    pub fn topology_varies(&self, prim: &str) -> Result<bool, UsdError> {
+        for name in [
+            tokens::FACE_VERTEX_COUNTS,
+            tokens::FACE_VERTEX_INDICES,
+            tokens::CURVE_VERTEX_COUNTS,
+        ] {
+            if self.sample_times(prim, name)?.len() > 1 {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
 }

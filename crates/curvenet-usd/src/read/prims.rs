@@ -172,11 +172,6 @@ impl StageReader {
         })
     }
 
-    fn tokens(&self, prim: &str, name: &str) -> Result<Vec<String>, UsdError> {
-        let t: Vec<openusd::tf::Token> = self.required(prim, name, "token[]")?;
-        Ok(t.iter().map(|t| t.as_str().to_string()).collect())
-    }
-
     /// A SkelAnimation; one without `joints` animates no joint (it may drive blend shapes only).
     fn read_animation(&self, path: &str) -> Result<AnimationPrim, UsdError> {
         let joints: Option<Vec<openusd::tf::Token>> =
@@ -210,10 +205,21 @@ impl StageReader {
         animations: &[AnimationPrim],
         unread_animations: &[UsdError],
     ) -> Result<SkeletonPrim, UsdError> {
-        let joints = self.tokens(path, "joints")?;
-        let bind = self
-            .matrices(path, "bindTransforms")?
-            .ok_or_else(|| self.err_prop(path, "bindTransforms", "is required but has no value"))?;
+        // UsdSkel takes a Skeleton without joints (one that exists to carry a SkelAnimation of
+        // blend-shape weights, as in Pixar's own blend-shape tests): no joints, no transforms.
+        let joints: Vec<String> = self
+            .typed::<Vec<openusd::tf::Token>>(path, tokens::JOINTS, "token[]")?
+            .unwrap_or_default()
+            .iter()
+            .map(|t| t.as_str().to_string())
+            .collect();
+        let bind = match self.matrices(path, "bindTransforms")? {
+            Some(bind) => bind,
+            None if joints.is_empty() => Vec::new(),
+            None => {
+                return Err(self.err_prop(path, "bindTransforms", "is required but has no value"))
+            }
+        };
         let rest = self.matrices(path, "restTransforms")?.unwrap_or_default();
         let skeleton = Skeleton::new(joints, bind, rest).map_err(|e| {
             let prop = match &e {

@@ -342,3 +342,37 @@ fn overrides_replace_layers_without_touching_the_files() {
         reader.composition_warnings()
     );
 }
+
+/// A stage with one Skeleton of the given body, under a SkelRoot.
+fn skeleton_stage(dir: &Path, body: &str) -> PathBuf {
+    let path = dir.join("skel.usda");
+    let text = format!(
+        "#usda 1.0\n\ndef SkelRoot \"Char\"\n{{\n    def Skeleton \"Skel\"\n    {{\n{body}\n    }}\n}}\n"
+    );
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_skeleton_without_joints_reads_as_one_with_none() {
+    // Pixar's blend-shape bake tests carry their weights on such a skeleton.
+    let dir = tempfile::tempdir().unwrap();
+    let path = skeleton_stage(dir.path(), "");
+    let scene = StageReader::open(&path).unwrap().read_scene().unwrap();
+    assert_eq!(scene.skeletons.len(), 1);
+    assert!(scene.skeletons[0].skeleton.joints.is_empty());
+}
+
+#[test]
+fn a_skeleton_with_joints_still_needs_its_bind_transforms() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = skeleton_stage(dir.path(), "        uniform token[] joints = [\"root\"]");
+    let e = StageReader::open(&path).unwrap().read_scene().unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "{}: /Char/Skel.bindTransforms: is required but has no value",
+            path.display()
+        )
+    );
+}
