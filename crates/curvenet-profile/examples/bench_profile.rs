@@ -150,11 +150,12 @@ fn run_size(name: &str, around: usize, rings: usize) -> Result<(), Box<dyn Error
     let r = deformer.bind_report();
     let mut out = vec![Vec3::ZERO; deformer.num_vertices()];
     let frames = 20;
-    let (mut total, mut solve) = (Duration::ZERO, Duration::ZERO);
+    let (mut total, mut solve, mut tri) = (Duration::ZERO, Duration::ZERO, Duration::ZERO);
     for f in 0..frames {
         let report = deformer.deform(&bend(&cn, f), &mut out)?;
         total += report.total;
         solve += report.solve.harmonic + report.solve.poisson;
+        tri += report.solve.harmonic_solve + report.solve.poisson_solve;
     }
     let n = frames as f64;
     // Peak memory of one bound deformer, before a second (two-thread) one is bound.
@@ -170,10 +171,11 @@ fn run_size(name: &str, around: usize, rings: usize) -> Result<(), Box<dyn Error
             ..whole_mesh()
         },
     )?;
-    let mut solve_two = Duration::ZERO;
+    let (mut solve_two, mut tri_two) = (Duration::ZERO, Duration::ZERO);
     for f in 0..frames {
         let report = two.deform(&bend(&cn, f), &mut out)?;
         solve_two += report.solve.harmonic + report.solve.poisson;
+        tri_two += report.solve.harmonic_solve + report.solve.poisson_solve;
     }
     println!(
         "| {name} | {} | {} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.2} | {:.2} | {:.0} |",
@@ -189,6 +191,11 @@ fn run_size(name: &str, around: usize, rings: usize) -> Result<(), Box<dyn Error
         peak
     );
     let b = deformer.solver().build_stats();
+    eprintln!(
+        "  {name}: triangular solves {:.2} ms a frame, {:.2} with 2 threads",
+        ms(tri) / n,
+        ms(tri_two) / n
+    );
     eprintln!(
         "  {name}: factor = assembly {:.1} + symbolic {:.1} + numeric {:.1} ms; K nnz {}, factor nnz {}; \
          {} cut faces, {} unknowns, {} constraints",
