@@ -313,6 +313,20 @@ impl Layout {
         rows
     }
 
+    /// What supernode s's forward and backward steps read: its end column counted from `base`,
+    /// its pattern's own-subtree rows (counted likewise) and top rows, and its values.
+    #[inline(always)]
+    fn node<'a>(&'a self, values: &'a [f64], s: usize, base: usize) -> Node<'a> {
+        let idx = &self.mapped[self.pat_ptr[s]..self.pat_ptr[s + 1]];
+        let (own, top) = idx.split_at(self.local[s]);
+        Node {
+            end: self.starts[s + 1] - base,
+            own,
+            top,
+            vals: &values[self.val_ptr[s]..self.val_ptr[s + 1]],
+        }
+    }
+
     /// Supernode s forward, its rows in `xs` counted from column `base`: the diagonal block,
     /// then its updates to the rows below, in `xs` or (top rows) added to `out`.
     #[inline(always)]
@@ -325,13 +339,15 @@ impl Layout {
         tmp: &mut [[f64; K]],
         out: &mut [[f64; K]],
     ) {
-        let (start, end) = (self.starts[s] - base, self.starts[s + 1] - base);
-        let width = end - start;
-        let idx = &self.mapped[self.pat_ptr[s]..self.pat_ptr[s + 1]];
-        let (own, top) = idx.split_at(self.local[s]);
-        let vals = &values[self.val_ptr[s]..self.val_ptr[s + 1]];
+        let Node {
+            end,
+            own,
+            top,
+            vals,
+        } = self.node(values, s, base);
         let (head, below) = xs.split_at_mut(end);
-        let node = &mut head[start..];
+        let node = &mut head[self.starts[s] - base..];
+        let width = node.len();
         if width == 1 {
             // A lone column (most supernodes of a surface mesh): straight to its rows.
             scale(&mut node[0], 1.0 / vals[0]);
@@ -345,7 +361,7 @@ impl Layout {
             }
             return;
         }
-        let tmp = &mut tmp[..idx.len()];
+        let tmp = &mut tmp[..own.len() + top.len()];
         forward_dense(vals, width, node, tmp);
         let (t_own, t_top) = tmp.split_at(own.len());
         for (&r, t) in own.iter().zip(t_own) {
@@ -368,13 +384,15 @@ impl Layout {
         tmp: &mut [[f64; K]],
         top_values: &[[f64; K]],
     ) {
-        let (start, end) = (self.starts[s] - base, self.starts[s + 1] - base);
-        let width = end - start;
-        let idx = &self.mapped[self.pat_ptr[s]..self.pat_ptr[s + 1]];
-        let (own, top) = idx.split_at(self.local[s]);
-        let vals = &values[self.val_ptr[s]..self.val_ptr[s + 1]];
+        let Node {
+            end,
+            own,
+            top,
+            vals,
+        } = self.node(values, s, base);
         let (head, below) = xs.split_at_mut(end);
-        let node = &mut head[start..];
+        let node = &mut head[self.starts[s] - base..];
+        let width = node.len();
         if width == 1 {
             let (l_own, l_top) = vals[1..].split_at(own.len());
             let mut acc = node[0];
@@ -388,7 +406,7 @@ impl Layout {
             node[0] = acc;
             return;
         }
-        let tmp = &mut tmp[..idx.len()];
+        let tmp = &mut tmp[..own.len() + top.len()];
         let (t_own, t_top) = tmp.split_at_mut(own.len());
         for (t, &r) in t_own.iter_mut().zip(own) {
             *t = below[r - end];
@@ -398,6 +416,14 @@ impl Layout {
         }
         backward_dense(vals, width, node, tmp);
     }
+}
+
+/// A supernode as [`Layout::node`] reads it.
+struct Node<'a> {
+    end: usize,
+    own: &'a [usize],
+    top: &'a [usize],
+    vals: &'a [f64],
 }
 
 /// Runs `a` and `b`, side by side on two threads when `threads` (rayon's pool), else one after
