@@ -163,6 +163,8 @@ impl Layout {
             w[..K].copy_from_slice(&rhs[u]);
         }
         let Lane { work, tmp, out } = lane;
+        // A small factor solves faster on one thread than it takes to hand half to another.
+        let threads = threads && values.len() >= MIN_SPLIT_VALUES;
         self.solve(values, work, tmp, out, threads);
         for (w, &u) in lane.work.iter().zip(&self.fwd) {
             rhs[u].copy_from_slice(&w[..K]);
@@ -425,6 +427,11 @@ struct Node<'a> {
     top: &'a [usize],
     vals: &'a [f64],
 }
+
+/// The factor size (stored values) from which two threads share a solve: bench_profile's 1k
+/// cylinder (12 k values) took twice as long on two as on one; bench_solve's 22k (0.76 M) went
+/// from 4.7 + 3.5 ms to 2.9 + 2.1.
+const MIN_SPLIT_VALUES: usize = 100_000;
 
 /// Runs `a` and `b`, side by side on two threads when `threads` (rayon's pool), else one after
 /// the other; either way each does the same arithmetic.
