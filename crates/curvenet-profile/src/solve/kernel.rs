@@ -44,7 +44,7 @@ pub(crate) struct Layout {
     partition: Partition,
     /// Per pattern entry (indexed like `pattern`): for a supernode in a group's subtree, the row
     /// relative to the subtree's first column, or, for the rows in the top, the row's index in
-    /// `partition.top_rows`; for a top supernode, the row itself.
+    /// `partition.top_rows` (its offset from their start); for a top supernode, the row itself.
     mapped: Vec<usize>,
     /// Per supernode, how many of its pattern entries are rows of its own subtree (all of them
     /// for a top supernode); the rest, which come after them, are top rows.
@@ -131,7 +131,7 @@ impl Layout {
         let values = order.values(values);
         let val_ptr = order.val_starts();
         let partition = Partition::new(&arrangement, &order.starts);
-        let (mapped, local) = map_patterns(&partition, &order.pat_ptr, &order.pattern, n)?;
+        let (mapped, local) = map_patterns(&partition, &order.pat_ptr, &order.pattern)?;
         let layout = Layout {
             n,
             starts: order.starts,
@@ -521,20 +521,18 @@ impl<const K: usize> WithSimd for TopPass<'_, K> {
             out0,
             out1,
         } = self;
-        let rows = &layout.partition.top_rows;
-        for ((&r, a), b) in rows.iter().zip(out0.iter()).zip(out1.iter()) {
+        let rows = layout.partition.top_rows.clone();
+        for ((r, a), b) in rows.clone().zip(out0.iter()).zip(out1.iter()) {
             add(&mut x[r], a);
             add(&mut x[r], b);
         }
-        for &s in &layout.partition.top {
+        for s in layout.partition.top.clone() {
             layout.forward_node(values, s, x, 0, tmp, &mut []);
         }
-        for &s in layout.partition.top.iter().rev() {
+        for s in layout.partition.top.clone().rev() {
             layout.backward_node(values, s, x, 0, tmp, &[]);
         }
-        for (o, &r) in out0.iter_mut().zip(rows) {
-            *o = x[r];
-        }
+        out0.copy_from_slice(&x[rows]);
     }
 }
 
@@ -599,12 +597,8 @@ fn map_patterns(
     partition: &Partition,
     pat_ptr: &[usize],
     pattern: &[usize],
-    n: usize,
 ) -> Option<(Vec<usize>, Vec<usize>)> {
-    let mut top_index = vec![usize::MAX; n];
-    for (i, &r) in partition.top_rows.iter().enumerate() {
-        top_index[r] = i;
-    }
+    let top = &partition.top_rows;
     let mut mapped = pattern.to_vec();
     let mut local: Vec<usize> = pat_ptr.windows(2).map(|w| w[1] - w[0]).collect();
     for t in partition.groups.iter().flatten() {
@@ -615,11 +609,10 @@ fn map_patterns(
             for (i, m) in mapped[range].iter_mut().enumerate() {
                 *m = if i < own {
                     m.checked_sub(t.cols.start)?
+                } else if top.contains(m) {
+                    *m - top.start
                 } else {
-                    match top_index[*m] {
-                        usize::MAX => return None,
-                        index => index,
-                    }
+                    return None;
                 };
             }
         }

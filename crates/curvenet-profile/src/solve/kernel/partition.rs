@@ -21,12 +21,12 @@ pub(crate) struct Subtree {
 pub(crate) struct Partition {
     /// Each group's subtrees, in increasing order.
     pub(crate) groups: [Vec<Subtree>; 2],
-    /// The supernodes in no group, in increasing order; every one is an ancestor of a group's
+    /// The supernodes in no group, after all of theirs; every one is an ancestor of a group's
     /// subtree or of another top supernode.
-    pub(crate) top: Vec<usize>,
-    /// The columns of the top supernodes, in increasing order: a top row's index here is where
+    pub(crate) top: Range<usize>,
+    /// The columns of the top supernodes, the last ones: row r's offset from the start is where
     /// groups collect their updates to it.
-    pub(crate) top_rows: Vec<usize>,
+    pub(crate) top_rows: Range<usize>,
 }
 
 /// Work of a supernode: its stored values (one multiply-add per right-hand side and pass), plus
@@ -179,8 +179,8 @@ impl Partition {
         let top = arrangement.top.clone();
         Partition {
             groups,
-            top_rows: (starts[top.start]..starts[top.end]).collect(),
-            top: top.collect(),
+            top_rows: starts[top.start]..starts[top.end],
+            top,
         }
     }
 }
@@ -212,8 +212,8 @@ mod tests {
         let arrangement = plan.arrange(&parent).unwrap();
         assert_eq!(arrangement.order, (0..7).collect::<Vec<_>>());
         let p = Partition::new(&arrangement, &starts);
-        assert_eq!(p.top, vec![6]);
-        assert_eq!(p.top_rows, vec![6]);
+        assert_eq!(p.top, 6..7);
+        assert_eq!(p.top_rows, 6..7);
         let mut groups = p.groups.clone();
         groups.sort_by_key(|g| g.first().map(|s| s.nodes.start));
         assert_eq!(
